@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.25)
+project(convoy VERSION 0.1.0 LANGUAGES CXX)
+
+# convoy: one real-time executable per truck running the decentralized iLQR convoy
+# controller. Each code folder is one library target; see README.md for the layout.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(CONVOY_WERROR "Treat compiler warnings as errors" OFF)
+option(CONVOY_BUILD_TESTS "Build unit tests and benchmarks" ON)
+set(CONVOY_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address,undefined' or 'thread'")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+# Warnings for every target of ours, through one interface target. No -march: the same
+# sources build for x86_64 laptops and the aarch64 Jetson (see toolchain/).
+add_library(convoy_warnings INTERFACE)
+target_compile_options(convoy_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
+  -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+if(CONVOY_WERROR)
+  target_compile_options(convoy_warnings INTERFACE -Werror)
+endif()
+
+if(CONVOY_SANITIZE)
+  add_compile_options(-fsanitize=${CONVOY_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${CONVOY_SANITIZE})
+  add_compile_definitions(CONVOY_SANITIZER_BUILD=1)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_subdirectory(control)
+add_subdirectory(config)
+add_subdirectory(app)
+
+if(CONVOY_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,44 @@
+# Convoy controller parameters for one truck (Traxxas 1/10 chassis, 50 Hz control).
+# Every key is required. Each line gives the unit and the allowed range; a value outside
+# the range, an unknown key or a missing key stops convoyd at start-up with an error
+# naming this file, the line and the key. The schema lives in config/src/controller_config.cpp.
+
+vehicle:
+  wheelbase_m: 0.33        # [m] rear to front axle, allowed [0.1, 2.0]
+  accel_min: -6.0          # [m/s^2] strongest braking, allowed [-15, -0.1]
+  accel_max: 4.0           # [m/s^2] strongest acceleration, allowed [0.1, 15]
+  steer_max: 0.45          # [rad] steering limit, symmetric, allowed [0.05, 0.8]
+
+control:
+  period_s: 0.02           # [s] control period and model step, allowed [0.005, 0.2]
+  horizon: 40              # [steps] iLQR horizon N, allowed 20, 40 or 80
+  fallback_decel: 3.0      # [m/s^2] braking on invalid input or failed solve, allowed [0.5, 15]
+
+cost:
+  # Diagonals over the state (px [m], py [m], yaw [rad], v [m/s]) and control (accel, steer).
+  q_traj: [1.0, 1.0, 0.5, 0.5]       # Q, path tracking; each allowed [0, 1e6]
+  q_terminal: [2.0, 2.0, 1.0, 1.0]   # Q_f, terminal path tracking; each allowed [0, 1e6]
+  r: [0.1, 1.0]                      # R on (accel, steer); each allowed [1e-6, 1e6]
+  q_lead: [4.0, 4.0, 0.0, 0.2]       # Q_lead, toward d_ref behind the lead; each allowed [0, 1e6]
+  q_follow: [2.0, 2.0, 0.0, 0.1]     # Q_follow, toward d_ref ahead of the follower; each allowed [0, 1e6]
+
+convoy:
+  lambda1: 0.2             # [s] d_ref gain on target speed, allowed [0, 5]
+  lambda2: 0.5             # [s] d_ref gain on speed difference (rear - front), allowed [0, 5]
+  k_min_gap: 2.0           # [m] K, minimum gap, d_ref >= K, allowed [0.5, 20]
+  w_near: 2.0              # [-] weight growth when closer than d_ref, allowed [0, 100]
+  w_far: 1.0               # [-] weight growth when farther than d_ref, allowed [0, 100]
+  w_max: 10.0              # [-] cap on w_{i,j}, allowed [1, 1000]
+  dist_floor: 0.1          # [m] lower bound of dist_{i,j} in w_{i,j}, allowed [0.01, 5]
+  projection_window: 15.0  # [m] path search window around a known arc length, allowed [1, 200]
+
+solver:
+  max_iterations: 10       # [-] hard cap per period, allowed whole numbers [1, 100]
+  cost_tolerance: 1.0e-6   # [-] relative cost decrease that ends a solve, allowed [1e-12, 0.1]
+  step_tolerance: 1.0e-6   # [-] relative step that ends a solve, allowed [1e-12, 0.1]
+  mu_init: 1.0e-6          # [-] initial regularisation, allowed [0, 1e3]
+  mu_min: 1.0e-9           # [-] regularisation below this becomes 0, allowed [0, 1e-3]
+  mu_max: 1.0e8            # [-] regularisation above this aborts, allowed [1, 1e12]
+  mu_factor: 1.6           # [-] regularisation growth base, allowed [1.01, 10]
+  armijo: 1.0e-4           # [-] min actual/expected reduction, allowed [0, 0.5]
+  line_search_steps: 10    # [-] backtracking steps, allowed whole numbers [1, 30]

@@ -1,0 +1,213 @@
+#include "convoy/config/controller_config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+namespace convoy::config {
+namespace {
+
+using control::ControllerParams;
+
+constexpr int kMaxParamSize = 4;
+
+const ParamSpec kSchema[] = {
+    {"vehicle.wheelbase_m", 1, false, 0.1, 2.0, "m", "distance rear axle to front axle",
+     [](ControllerParams& p, const double* v) { p.vehicle.wheelbase_m = v[0]; }},
+    {"vehicle.accel_min", 1, false, -15.0, -0.1, "m/s^2", "strongest braking the solver may command",
+     [](ControllerParams& p, const double* v) { p.vehicle.accel_min = v[0]; }},
+    {"vehicle.accel_max", 1, false, 0.1, 15.0, "m/s^2", "strongest acceleration the solver may command",
+     [](ControllerParams& p, const double* v) { p.vehicle.accel_max = v[0]; }},
+    {"vehicle.steer_max", 1, false, 0.05, 0.8, "rad", "steering limit, symmetric",
+     [](ControllerParams& p, const double* v) { p.vehicle.steer_max = v[0]; }},
+    {"control.period_s", 1, false, 0.005, 0.2, "s", "control period, also the model's step",
+     [](ControllerParams& p, const double* v) { p.dt = v[0]; }},
+    {"control.horizon", 1, true, 20, 80, "steps", "iLQR horizon N; one of 20, 40, 80",
+     [](ControllerParams& p, const double* v) { p.horizon = static_cast<int>(v[0]); }},
+    {"control.fallback_decel", 1, false, 0.5, 15.0, "m/s^2",
+     "deceleration commanded when the inputs are invalid or the solver fails",
+     [](ControllerParams& p, const double* v) { p.fallback_decel = v[0]; }},
+    {"cost.q_traj", 4, false, 0.0, 1e6, "1/m^2, 1/m^2, 1/rad^2, s^2/m^2",
+     "diagonal of Q: path tracking on (px, py, yaw, v)",
+     [](ControllerParams& p, const double* v) { for (int i = 0; i < p.gains.q_traj.size(); ++i) p.gains.q_traj(i) = v[i]; }},
+    {"cost.q_terminal", 4, false, 0.0, 1e6, "1/m^2, 1/m^2, 1/rad^2, s^2/m^2",
+     "diagonal of Q_f: terminal path tracking",
+     [](ControllerParams& p, const double* v) { for (int i = 0; i < p.gains.q_terminal.size(); ++i) p.gains.q_terminal(i) = v[i]; }},
+    {"cost.r", 2, false, 1e-6, 1e6, "s^4/m^2, 1/rad^2", "diagonal of R on (accel, steer)",
+     [](ControllerParams& p, const double* v) { for (int i = 0; i < p.gains.r.size(); ++i) p.gains.r(i) = v[i]; }},
+    {"cost.q_lead", 4, false, 0.0, 1e6, "1/m^2, 1/m^2, 1/rad^2, s^2/m^2",
+     "diagonal of Q_lead: pull toward d_ref behind the predicted lead truck",
+     [](ControllerParams& p, const double* v) { for (int i = 0; i < p.gains.q_lead.size(); ++i) p.gains.q_lead(i) = v[i]; }},
+    {"cost.q_follow", 4, false, 0.0, 1e6, "1/m^2, 1/m^2, 1/rad^2, s^2/m^2",
+     "diagonal of Q_follow: pull toward d_ref ahead of the predicted follower",
+     [](ControllerParams& p, const double* v) { for (int i = 0; i < p.gains.q_follow.size(); ++i) p.gains.q_follow(i) = v[i]; }},
+    {"convoy.lambda1", 1, false, 0.0, 5.0, "s", "d_ref gain on the target speed",
+     [](ControllerParams& p, const double* v) { p.gains.lambda1 = v[0]; }},
+    {"convoy.lambda2", 1, false, 0.0, 5.0, "s", "d_ref gain on the speed difference rear - front",
+     [](ControllerParams& p, const double* v) { p.gains.lambda2 = v[0]; }},
+    {"convoy.k_min_gap", 1, false, 0.5, 20.0, "m", "K: minimum inter-truck gap, d_ref >= K",
+     [](ControllerParams& p, const double* v) { p.gains.k_min_gap = v[0]; }},
+    {"convoy.w_near", 1, false, 0.0, 100.0, "-", "weight growth when closer than d_ref",
+     [](ControllerParams& p, const double* v) { p.gains.w_near = v[0]; }},
+    {"convoy.w_far", 1, false, 0.0, 100.0, "-", "weight growth when farther than d_ref",
+     [](ControllerParams& p, const double* v) { p.gains.w_far = v[0]; }},
+    {"convoy.w_max", 1, false, 1.0, 1000.0, "-", "cap on the distance weight w_{i,j}",
+     [](ControllerParams& p, const double* v) { p.gains.w_max = v[0]; }},
+    {"convoy.dist_floor", 1, false, 0.01, 5.0, "m", "lower bound of dist_{i,j} inside w_{i,j}",
+     [](ControllerParams& p, const double* v) { p.gains.dist_floor = v[0]; }},
+    {"convoy.projection_window", 1, false, 1.0, 200.0, "m",
+     "search window around a known arc length when projecting onto the path",
+     [](ControllerParams& p, const double* v) { p.gains.projection_window = v[0]; }},
+    {"solver.max_iterations", 1, true, 1, 100, "-", "hard cap on iLQR iterations per period",
+     [](ControllerParams& p, const double* v) { p.solver.max_iterations = static_cast<int>(v[0]); }},
+    {"solver.cost_tolerance", 1, false, 1e-12, 1e-1, "-", "relative cost decrease that ends the solve",
+     [](ControllerParams& p, const double* v) { p.solver.cost_tolerance = v[0]; }},
+    {"solver.step_tolerance", 1, false, 1e-12, 1e-1, "-", "relative feedforward step that ends the solve",
+     [](ControllerParams& p, const double* v) { p.solver.step_tolerance = v[0]; }},
+    {"solver.mu_init", 1, false, 0.0, 1e3, "-", "initial Levenberg-Marquardt regularisation",
+     [](ControllerParams& p, const double* v) { p.solver.mu_init = v[0]; }},
+    {"solver.mu_min", 1, false, 0.0, 1e-3, "-", "regularisation below this is set to 0",
+     [](ControllerParams& p, const double* v) { p.solver.mu_min = v[0]; }},
+    {"solver.mu_max", 1, false, 1.0, 1e12, "-", "regularisation above this aborts the solve",
+     [](ControllerParams& p, const double* v) { p.solver.mu_max = v[0]; }},
+    {"solver.mu_factor", 1, false, 1.01, 10.0, "-", "growth base of the regularisation schedule",
+     [](ControllerParams& p, const double* v) { p.solver.mu_factor = v[0]; }},
+    {"solver.armijo", 1, false, 0.0, 0.5, "-", "minimum actual/expected cost reduction to accept a step",
+     [](ControllerParams& p, const double* v) { p.solver.armijo = v[0]; }},
+    {"solver.line_search_steps", 1, true, 1, 30, "-", "backtracking steps (alpha halves each)",
+     [](ControllerParams& p, const double* v) { p.solver.line_search_steps = static_cast<int>(v[0]); }},
+};
+
+std::string where(const std::string& source, const YAML::Mark& m) {
+  std::ostringstream os;
+  os << source;
+  if (m.line >= 0) os << ":" << (m.line + 1);
+  return os.str();
+}
+
+std::string range_text(const ParamSpec& s) {
+  std::ostringstream os;
+  os << "allowed " << (s.integer ? "whole numbers in " : "") << "[" << s.min << ", " << s.max << "]";
+  if (s.unit && *s.unit) os << " " << s.unit;
+  return os.str();
+}
+
+[[noreturn]] void fail(const std::string& at, const std::string& msg) {
+  throw ConfigError(at + ": " + msg);
+}
+
+void collect_keys(const YAML::Node& node, const std::string& prefix, const std::string& source,
+                  const std::set<std::string>& known, const std::set<std::string>& sections) {
+  for (const auto& kv : node) {
+    const std::string name = kv.first.as<std::string>();
+    const std::string key = prefix.empty() ? name : prefix + "." + name;
+    if (known.count(key)) continue;
+    if (sections.count(key)) {
+      if (!kv.second.IsMap()) fail(where(source, kv.second.Mark()), "key '" + key + "' must be a map");
+      collect_keys(kv.second, key, source, known, sections);
+      continue;
+    }
+    fail(where(source, kv.first.Mark()), "unknown key '" + key + "'");
+  }
+}
+
+YAML::Node lookup(const YAML::Node& root, const std::string& dotted) {
+  // Node::operator= assigns through to the tree in yaml-cpp; reset() rebinds.
+  YAML::Node n;
+  n.reset(root);
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t dot = dotted.find('.', start);
+    const std::string part = dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (!n.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+    const YAML::Node next = n[part];
+    if (!next) return YAML::Node(YAML::NodeType::Undefined);
+    n.reset(next);
+    if (dot == std::string::npos) return n;
+    start = dot + 1;
+  }
+}
+
+double read_number(const YAML::Node& n, const std::string& key, const std::string& source,
+                   const ParamSpec& s) {
+  if (!n.IsScalar()) fail(where(source, n.Mark()), "key '" + key + "' must be a number; " + range_text(s));
+  double v = 0.0;
+  try {
+    v = n.as<double>();
+  } catch (const YAML::Exception&) {
+    fail(where(source, n.Mark()), "key '" + key + "' must be a number, got '" + n.Scalar() + "'; " + range_text(s));
+  }
+  if (!std::isfinite(v) || v < s.min || v > s.max || (s.integer && v != std::floor(v))) {
+    std::ostringstream os;
+    os << "key '" << key << "' = " << n.Scalar() << " is out of range; " << range_text(s);
+    fail(where(source, n.Mark()), os.str());
+  }
+  return v;
+}
+
+}  // namespace
+
+std::span<const ParamSpec> controller_schema() { return kSchema; }
+
+control::ControllerParams parse_controller_config(const std::string& text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    fail(where(source, e.mark), "YAML syntax error: " + e.msg);
+  }
+  if (!root.IsMap()) fail(source, "expected a map of sections (vehicle, control, cost, convoy, solver)");
+
+  std::set<std::string> known, sections;
+  for (const auto& s : kSchema) {
+    known.insert(s.key);
+    std::string k = s.key;
+    for (std::size_t dot = k.rfind('.'); dot != std::string::npos; dot = k.rfind('.')) {
+      k = k.substr(0, dot);
+      sections.insert(k);
+    }
+  }
+  collect_keys(root, "", source, known, sections);
+
+  control::ControllerParams p;
+  for (const auto& s : kSchema) {
+    const YAML::Node n = lookup(root, s.key);
+    if (!n.IsDefined() || n.IsNull()) fail(source, std::string("missing key '") + s.key + "'; " + range_text(s));
+    double dst[kMaxParamSize] = {};
+    if (s.size == 1) {
+      dst[0] = read_number(n, s.key, source, s);
+    } else {
+      if (!n.IsSequence() || static_cast<int>(n.size()) != s.size) {
+        fail(where(source, n.Mark()), std::string("key '") + s.key + "' must be a list of " +
+                                          std::to_string(s.size) + " numbers (" + s.unit + ")");
+      }
+      for (int i = 0; i < s.size; ++i) {
+        dst[i] = read_number(n[static_cast<std::size_t>(i)], std::string(s.key) + "[" + std::to_string(i) + "]",
+                             source, s);
+      }
+    }
+    s.assign(p, dst);
+  }
+
+  bool horizon_ok = false;
+  for (int h : kSupportedHorizons) horizon_ok = horizon_ok || h == p.horizon;
+  if (!horizon_ok) {
+    fail(where(source, lookup(root, "control.horizon").Mark()),
+         "key 'control.horizon' = " + std::to_string(p.horizon) + " is not supported; allowed 20, 40 or 80 steps");
+  }
+  if (p.solver.mu_min > p.solver.mu_max) fail(source, "key 'solver.mu_min' must not exceed 'solver.mu_max'");
+  return p;
+}
+
+control::ControllerParams load_controller_config(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw ConfigError(path + ": cannot open controller config");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse_controller_config(ss.str(), path);
+}
+
+}  // namespace convoy::config

@@ -1,0 +1,180 @@
+#pragma once
+// References of the convoy cost (paper section 4.2):
+//  * x_traj: the truck's own path-tracking reference, from its projection on the path
+//    forward at the target speed, heading of the path, speed v_t;
+//  * x_ref(i-1,i): predicted lead positions moved d_ref back along the path;
+//  * x_ref(i,i+1): predicted follower positions moved d_ref forward along the path;
+//  * neighbour predictions: open-loop rollouts of the same model from the neighbour's
+//    current state, holding its current speed (accel 0) and steering;
+//  * d_ref = lambda1 v_t + lambda2 (v_rear - v_front) + K for each pair, not below K;
+//  * w_{i,j} from the current Euclidean distance, multiplying Q_lead and Q_follow.
+#include <array>
+#include <cmath>
+#include <optional>
+
+#include "convoy/control/bicycle_model.hpp"
+#include "convoy/control/path.hpp"
+#include "convoy/control/quadratic_cost.hpp"
+#include "convoy/control/types.hpp"
+
+namespace convoy::control {
+
+// What a truck knows of a neighbour (received over the link).
+struct NeighbourState {
+  State x = State::Zero();  // (px, py, yaw, v), world frame
+  double steer = 0.0;       // current steering angle [rad]
+  double s_hint = kNaN;      // its arc length on the path if it sent one [m], else NaN
+};
+
+struct ConvoyGains {
+  // Diagonals of the paper's weight matrices, on (px, py, yaw, v) and (accel, steer).
+  State q_traj = State(1.0, 1.0, 0.5, 0.5);
+  State q_terminal = State(2.0, 2.0, 1.0, 1.0);
+  Control r = Control(0.1, 1.0);
+  State q_lead = State(4.0, 4.0, 0.0, 0.2);
+  State q_follow = State(2.0, 2.0, 0.0, 0.1);
+  double lambda1 = 0.2;     // [s]
+  double lambda2 = 0.5;     // [s]
+  double k_min_gap = 2.0;   // K [m]
+  double w_near = 2.0;      // [-]
+  double w_far = 1.0;       // [-]
+  double w_max = 10.0;      // cap on w_{i,j} [-], keeps the problem conditioned
+  double dist_floor = 0.1;  // [m], lower bound of dist_{i,j} in w's denominator
+  double projection_window = 15.0;  // [m], search window around a known arc length
+};
+
+struct ConvoyInputs {
+  State ego = State::Zero();
+  double ego_s_hint = kNaN;  // ego's arc length at the last step, NaN if unknown
+  std::optional<NeighbourState> lead;
+  std::optional<NeighbourState> follow;
+  double target_speed = 0.0;  // v_t [m/s]
+};
+
+// d_ref for the pair (front, rear), paper eq. for d^ref.
+[[nodiscard]] double desired_gap(const ConvoyGains& g, double v_target, double v_rear,
+                                 double v_front);
+// w_{i,j} for the current distance and d_ref.
+[[nodiscard]] double convoy_weight(const ConvoyGains& g, double dist, double d_ref);
+
+enum class ReferenceStatus {
+  kOk,
+  kInvalidInput,  // non-finite ego/neighbour state, target speed or gains
+  kPathUnusable,  // fewer than two points
+};
+
+template <int N>
+struct ConvoyReferences {
+  std::array<State, N + 1> traj{};
+  std::array<State, N + 1> lead_pred{};    // predicted lead states
+  std::array<State, N + 1> follow_pred{};  // predicted follower states
+  std::array<State, N + 1> lead_ref{};     // x_ref(i-1, i)
+  std::array<State, N + 1> follow_ref{};   // x_ref(i, i+1)
+  std::array<double, N + 1> lead_pred_s{};
+  std::array<double, N + 1> follow_pred_s{};
+  bool has_lead = false;
+  bool has_follow = false;
+  double ego_s = 0.0;
+  double d_ref_lead = 0.0;
+  double d_ref_follow = 0.0;
+  double w_lead = 0.0;
+  double w_follow = 0.0;
+};
+
+namespace detail {
+inline bool finite_neighbour(const std::optional<NeighbourState>& n) {
+  return !n || (n->x.allFinite() && std::isfinite(n->steer));
+}
+inline State path_state(const Path& path, double s, double v, double yaw_near) {
+  const Vec2 p = path.point_at(s);
+  // Unwrap the path heading next to yaw_near so the yaw error is the short way round.
+  const double yaw = yaw_near + wrap_angle(path.heading_at(s) - yaw_near);
+  return State(p.x(), p.y(), yaw, v);
+}
+}  // namespace detail
+
+template <int N>
+ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const ConvoyGains& g,
+                                 const BicycleModel& model, ConvoyReferences<N>& out) {
+  if (!in.ego.allFinite() || !std::isfinite(in.target_speed) ||
+      !detail::finite_neighbour(in.lead) || !detail::finite_neighbour(in.follow)) {
+    return ReferenceStatus::kInvalidInput;
+  }
+  if (!path.usable()) return ReferenceStatus::kPathUnusable;
+  const double dt = model.dt();
+  const double win = g.projection_window;
+  const Vec2 ego_p = in.ego.head<2>();
+
+  const PathProjection ego_proj = path.project(ego_p, in.ego_s_hint, win);
+  if (!ego_proj.valid) return ReferenceStatus::kInvalidInput;
+  out.ego_s = ego_proj.s;
+
+  // Own path-tracking reference: advance along the path at the target speed.
+  double yaw_prev = in.ego(kYaw);
+  for (int k = 0; k <= N; ++k) {
+    const double s = ego_proj.s + in.target_speed * dt * k;
+    out.traj[k] = detail::path_state(path, s, in.target_speed, yaw_prev);
+    yaw_prev = out.traj[k](kYaw);
+  }
+
+  // Predicts a neighbour and places the reference d_ref behind (sign -1) or ahead (+1).
+  auto neighbour = [&](const NeighbourState& n, double d_ref, double sign,
+                       std::array<State, N + 1>& pred, std::array<double, N + 1>& pred_s,
+                       std::array<State, N + 1>& ref) {
+    const Control hold(0.0, n.steer);
+    double s_hint = std::isfinite(n.s_hint) ? n.s_hint : ego_proj.s - sign * d_ref;
+    double yaw_ref = in.ego(kYaw);
+    pred[0] = n.x;
+    for (int k = 0; k <= N; ++k) {
+      if (k > 0) pred[k] = model.step(pred[k - 1], hold);
+      const PathProjection pp = path.project(pred[k].template head<2>(), s_hint, win);
+      pred_s[k] = pp.valid ? pp.s : s_hint;
+      s_hint = pred_s[k];
+      ref[k] = detail::path_state(path, pred_s[k] + sign * d_ref, pred[k](kV), yaw_ref);
+      yaw_ref = ref[k](kYaw);
+    }
+  };
+
+  out.has_lead = in.lead.has_value();
+  out.has_follow = in.follow.has_value();
+  if (out.has_lead) {
+    out.d_ref_lead = desired_gap(g, in.target_speed, in.ego(kV), in.lead->x(kV));
+    const double dist = (in.lead->x.head<2>() - ego_p).norm();
+    out.w_lead = convoy_weight(g, dist, out.d_ref_lead);
+    neighbour(*in.lead, out.d_ref_lead, -1.0, out.lead_pred, out.lead_pred_s, out.lead_ref);
+  } else {
+    out.d_ref_lead = 0.0;
+    out.w_lead = 0.0;
+  }
+  if (out.has_follow) {
+    out.d_ref_follow = desired_gap(g, in.target_speed, in.follow->x(kV), in.ego(kV));
+    const double dist = (in.follow->x.head<2>() - ego_p).norm();
+    out.w_follow = convoy_weight(g, dist, out.d_ref_follow);
+    neighbour(*in.follow, out.d_ref_follow, +1.0, out.follow_pred, out.follow_pred_s,
+              out.follow_ref);
+  } else {
+    out.d_ref_follow = 0.0;
+    out.w_follow = 0.0;
+  }
+  return ReferenceStatus::kOk;
+}
+
+// Collapses C_traj + C_convoy per step into (Q_T, y_T, Z_T) (Appendix A); the terminal
+// step uses Q_f in place of Q and keeps the convoy terms (the paper's (Q_F, y_F, Z_F)).
+template <int N>
+void collapse_costs(const ConvoyReferences<N>& refs, const ConvoyGains& g,
+                    std::array<QuadraticStateCost<kNx>, N + 1>& costs) {
+  const StateMatrix Q = g.q_traj.asDiagonal();
+  const StateMatrix Qf = g.q_terminal.asDiagonal();
+  const StateMatrix Ql = (refs.w_lead * g.q_lead).asDiagonal();
+  const StateMatrix Qfo = (refs.w_follow * g.q_follow).asDiagonal();
+  for (int k = 0; k <= N; ++k) {
+    QuadraticStateCost<kNx>& c = costs[k];
+    c.set_zero();
+    c.add_term(k == N ? Qf : Q, refs.traj[k]);
+    if (refs.has_lead) c.add_term(Ql, refs.lead_ref[k]);
+    if (refs.has_follow) c.add_term(Qfo, refs.follow_ref[k]);
+  }
+}
+
+}  // namespace convoy::control
