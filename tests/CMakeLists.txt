@@ -1,0 +1,38 @@
+# Tests (GoogleTest through CTest) and benchmarks (Google Benchmark, not run as tests).
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+include(GoogleTest)
+
+add_library(convoy_alloc_counter STATIC support/alloc_counter.cpp)
+target_include_directories(convoy_alloc_counter PUBLIC support)
+target_link_libraries(convoy_alloc_counter PRIVATE convoy_warnings)
+
+add_library(convoy_ipopt_ocp STATIC support/ipopt_ocp.cpp)
+target_include_directories(convoy_ipopt_ocp PUBLIC support)
+target_link_libraries(convoy_ipopt_ocp PUBLIC convoy::control PkgConfig::IPOPT)
+# IPOPT's headers do not pass our warning set; the file itself is compiled with the basics.
+target_compile_options(convoy_ipopt_ocp PRIVATE -Wall -Wextra)
+
+# convoy_test(NAME LABELS label... SOURCES file... LIBS lib...)
+function(convoy_test name)
+  cmake_parse_arguments(T "" "" "LABELS;SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main ${T_LIBS} convoy_warnings)
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+convoy_test(test_model   LABELS unit SOURCES unit/test_model.cpp   LIBS convoy::control)
+convoy_test(test_path    LABELS unit SOURCES unit/test_path.cpp    LIBS convoy::control)
+convoy_test(test_cost    LABELS unit SOURCES unit/test_cost.cpp    LIBS convoy::control)
+convoy_test(test_references LABELS unit SOURCES unit/test_references.cpp LIBS convoy::control)
+convoy_test(test_box_qp  LABELS unit SOURCES unit/test_box_qp.cpp  LIBS convoy::control)
+convoy_test(test_ilqr    LABELS unit SOURCES unit/test_ilqr.cpp    LIBS convoy::control convoy_ipopt_ocp)
+convoy_test(test_nonfinite LABELS unit SOURCES unit/test_nonfinite.cpp LIBS convoy::control convoy::config)
+convoy_test(test_config  LABELS unit SOURCES unit/test_config.cpp  LIBS convoy::config)
+convoy_test(test_realtime_alloc LABELS realtime SOURCES unit/test_realtime_alloc.cpp
+            LIBS convoy::control convoy::config convoy_alloc_counter)
+
+add_subdirectory(bench)

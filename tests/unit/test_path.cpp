@@ -1,0 +1,113 @@
+// Arc-length polyline: projection, interpolation, heading, curvature, moving along it.
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "convoy/control/path.hpp"
+
+using namespace convoy::control;
+
+namespace {
+
+// Counter-clockwise circle of radius r around the origin, starting at (r, 0).
+std::unique_ptr<Path> circle(double r, double arc, double spacing) {
+  auto p = std::make_unique<Path>();
+  const int n = static_cast<int>(arc / spacing);
+  for (int i = 0; i <= n; ++i) {
+    const double a = i * spacing / r;
+    EXPECT_EQ(p->append({r * std::cos(a), r * std::sin(a)}), AppendResult::kAppended);
+  }
+  return p;
+}
+
+}  // namespace
+
+TEST(Path, StraightLineProjectionAndLateralSign) {
+  Path p;
+  ASSERT_EQ(p.append({0, 0}), AppendResult::kAppended);
+  ASSERT_EQ(p.append({10, 0}), AppendResult::kAppended);
+  ASSERT_EQ(p.append({20, 0}), AppendResult::kAppended);
+  EXPECT_DOUBLE_EQ(p.length(), 20.0);
+  const PathProjection left = p.project({12.5, 3.0});
+  ASSERT_TRUE(left.valid);
+  EXPECT_NEAR(left.s, 12.5, 1e-12);
+  EXPECT_NEAR(left.lateral, 3.0, 1e-12);
+  EXPECT_NEAR(p.project({4.0, -2.0}).lateral, -2.0, 1e-12);
+  // Past the ends the path extends straight.
+  EXPECT_NEAR(p.project({-5.0, 1.0}).s, -5.0, 1e-12);
+  EXPECT_NEAR(p.project({26.0, 0.0}).s, 26.0, 1e-12);
+  EXPECT_NEAR(p.point_at(-3.0).x(), -3.0, 1e-12);
+  EXPECT_NEAR(p.point_at(23.0).x(), 23.0, 1e-12);
+}
+
+TEST(Path, CircleHeadingAndCurvature) {
+  const double r = 20.0;
+  auto p = circle(r, 100.0, 0.25);
+  for (double s = 1.0; s < 99.0; s += 3.7) {
+    const Vec2 q = p->point_at(s);
+    EXPECT_NEAR(q.norm(), r, 2e-3) << s;  // chord sag of 0.25 m segments
+    const double a = s / r;
+    EXPECT_NEAR(wrap_angle(p->heading_at(s) - (a + std::numbers::pi / 2)), 0.0, 2e-3) << s;
+    EXPECT_NEAR(p->curvature_at(s), 1.0 / r, 1e-3) << s;
+  }
+  // A point outside the circle projects radially, lateral negative (right of a CCW path).
+  const PathProjection pr = p->project({25.0 * std::cos(1.0), 25.0 * std::sin(1.0)});
+  EXPECT_NEAR(pr.s, 20.0, 1e-2);
+  EXPECT_NEAR(pr.lateral, -5.0, 1e-2);
+}
+
+TEST(Path, MoveAlongFollowsTheArcNotTheChord) {
+  const double r = 20.0;
+  auto p = circle(r, 120.0, 0.1);
+  const Vec2 start = p->point_at(30.0);
+  const double s_back = p->move_along(start, -12.0, 30.0, 15.0);
+  const double s_fwd = p->move_along(start, +12.0, 30.0, 15.0);
+  EXPECT_NEAR(s_back, 18.0, 1e-9);
+  EXPECT_NEAR(s_fwd, 42.0, 1e-9);
+  // The chord between the moved points is shorter than the arc: 2 r sin(arc / 2r).
+  const double chord = (p->point_at(s_fwd) - start).norm();
+  EXPECT_NEAR(chord, 2 * r * std::sin(12.0 / (2 * r)), 1e-3);
+}
+
+TEST(Path, WindowedProjectionStaysOnItsBranchAtACrossing) {
+  // Figure eight: two circles touching at the origin, so the path passes it twice.
+  auto p = std::make_unique<Path>();
+  const double r = 10.0;
+  const int n = 400;
+  for (int i = 0; i < n; ++i) {
+    const double a = std::numbers::pi - 2 * std::numbers::pi * i / n;
+    ASSERT_NE(p->append({r + r * std::cos(a), r * std::sin(a)}), AppendResult::kRejectedNonFinite);
+  }
+  for (int i = 0; i <= n; ++i) {
+    const double a = 2 * std::numbers::pi * i / n;
+    ASSERT_NE(p->append({-r + r * std::cos(a), r * std::sin(a)}), AppendResult::kRejectedNonFinite);
+  }
+  const double loop = 2 * std::numbers::pi * r;
+  const Vec2 near_origin(0.0, 0.05);
+  EXPECT_NEAR(p->project(near_origin, 0.3, 3.0).s, 0.0, 0.2);
+  EXPECT_NEAR(p->project(near_origin, loop - 0.3, 3.0).s, loop, 0.2);
+}
+
+TEST(Path, RejectsBadPointsAndKeepsArcLengthWhenFull) {
+  Path p;
+  EXPECT_EQ(p.append({NAN, 0}), AppendResult::kRejectedNonFinite);
+  EXPECT_EQ(p.append({0, INFINITY}), AppendResult::kRejectedNonFinite);
+  ASSERT_EQ(p.append({0, 0}), AppendResult::kAppended);
+  EXPECT_EQ(p.append({0, 0}), AppendResult::kRejectedTooClose);
+  EXPECT_EQ(p.size(), 1u);
+  EXPECT_FALSE(p.project({1, 1}).valid);
+
+  for (std::size_t i = 1; i < Path::kCapacity; ++i) {
+    ASSERT_EQ(p.append({static_cast<double>(i), 0}), AppendResult::kAppended);
+  }
+  const Vec2 probe(5000.0, 1.0);
+  EXPECT_EQ(p.append({static_cast<double>(Path::kCapacity), 0}), AppendResult::kAppendedDroppedOldest);
+  EXPECT_EQ(p.size(), Path::kCapacity - Path::kCapacity / 4 + 1);
+  EXPECT_DOUBLE_EQ(p.s_begin(), static_cast<double>(Path::kCapacity / 4));
+  EXPECT_DOUBLE_EQ(p.s_end(), static_cast<double>(Path::kCapacity));
+  // A place keeps its arc length after the oldest points are gone.
+  EXPECT_NEAR(p.project({3000.5, 0.0}).s, 3000.5, 1e-9);
+  (void)probe;
+}

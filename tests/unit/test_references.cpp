@@ -1,0 +1,130 @@
+// Reference geometry of the convoy cost (paper section 4.2).
+#include <cmath>
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include "convoy/control/convoy_references.hpp"
+
+using namespace convoy::control;
+
+namespace {
+
+constexpr int N = 20;
+constexpr double kR = 20.0;
+
+std::unique_ptr<Path> circle_path() {
+  auto p = std::make_unique<Path>();
+  for (int i = 0; i <= 1200; ++i) {
+    const double a = i * 0.1 / kR;
+    (void)p->append({kR * std::cos(a), kR * std::sin(a)});
+  }
+  return p;
+}
+
+NeighbourState on_circle(const Path& p, double s, double v, double wheelbase) {
+  const Vec2 q = p.point_at(s);
+  return {State(q.x(), q.y(), p.heading_at(s), v), std::atan(wheelbase / kR), s};
+}
+
+}  // namespace
+
+TEST(ConvoyReferences, DesiredGapAndWeightsFollowThePaper) {
+  ConvoyGains g;
+  g.lambda1 = 0.3;
+  g.lambda2 = 0.5;
+  g.k_min_gap = 2.0;
+  EXPECT_DOUBLE_EQ(desired_gap(g, 6.0, 6.5, 6.0), 0.3 * 6.0 + 0.5 * 0.5 + 2.0);
+  EXPECT_DOUBLE_EQ(desired_gap(g, 6.0, 2.0, 8.0), 2.0);  // never below K
+  g.w_near = 2.0;
+  g.w_far = 1.5;
+  g.w_max = 100.0;
+  EXPECT_DOUBLE_EQ(convoy_weight(g, 8.0, 4.0), 1.0 + 1.5 * (8.0 - 4.0) / 8.0);
+  EXPECT_DOUBLE_EQ(convoy_weight(g, 2.0, 4.0), 1.0 + 2.0 * (4.0 - 2.0) / 2.0);
+  EXPECT_DOUBLE_EQ(convoy_weight(g, 4.0, 4.0), 1.0);
+  g.w_max = 3.0;
+  EXPECT_DOUBLE_EQ(convoy_weight(g, 0.0, 4.0), 3.0);  // capped, finite at zero distance
+}
+
+TEST(ConvoyReferences, LeadAndFollowReferencesAreDrefAlongTheCurvedPath) {
+  auto path = circle_path();
+  ConvoyGains g;
+  const VehicleParams vp;
+  const BicycleModel model(vp, 0.05);
+  ConvoyInputs in;
+  in.target_speed = 5.0;
+  const NeighbourState ego = on_circle(*path, 30.0, 4.5, vp.wheelbase_m);
+  in.ego = ego.x;
+  in.lead = on_circle(*path, 38.0, 5.0, vp.wheelbase_m);
+  in.follow = on_circle(*path, 24.0, 4.0, vp.wheelbase_m);
+
+  auto refs = std::make_unique<ConvoyReferences<N>>();
+  ASSERT_EQ(build_references(*path, in, g, model, *refs), ReferenceStatus::kOk);
+  ASSERT_TRUE(refs->has_lead);
+  ASSERT_TRUE(refs->has_follow);
+  EXPECT_DOUBLE_EQ(refs->d_ref_lead, g.lambda1 * 5.0 + g.lambda2 * (4.5 - 5.0) + g.k_min_gap);
+  EXPECT_DOUBLE_EQ(refs->d_ref_follow, g.lambda1 * 5.0 + g.lambda2 * (4.0 - 4.5) + g.k_min_gap);
+  EXPECT_NEAR(refs->ego_s, 30.0, 1e-6);
+
+  for (int k = 0; k <= N; ++k) {
+    // The prediction drives the kinematic circle of its held steering and speed...
+    EXPECT_NEAR(refs->lead_pred_s[k], 38.0 + 5.0 * 0.05 * k, 2e-2) << k;
+    EXPECT_NEAR(refs->follow_pred_s[k], 24.0 + 4.0 * 0.05 * k, 2e-2) << k;
+    // ...and the references lie on the path, d_ref behind / ahead along the arc.
+    const Vec2 lr = refs->lead_ref[k].head<2>();
+    const Vec2 fr = refs->follow_ref[k].head<2>();
+    EXPECT_NEAR(lr.norm(), kR, 1e-3);
+    EXPECT_NEAR(fr.norm(), kR, 1e-3);
+    EXPECT_NEAR(refs->lead_pred_s[k] - path->project(lr).s, refs->d_ref_lead, 1e-9) << k;
+    EXPECT_NEAR(path->project(fr).s - refs->follow_pred_s[k], refs->d_ref_follow, 1e-9) << k;
+    // Arc, not chord: the straight distance is shorter than d_ref on a curve.
+    EXPECT_LT((refs->lead_pred[k].head<2>() - lr).norm(), refs->d_ref_lead);
+    EXPECT_NEAR(refs->lead_ref[k](kV), 5.0, 1e-12);
+    // Own tracking reference advances at the target speed.
+    EXPECT_NEAR(path->project(refs->traj[k].head<2>()).s, 30.0 + 5.0 * 0.05 * k, 1e-6);
+  }
+}
+
+TEST(ConvoyReferences, MissingNeighboursDropTheirTerms) {
+  auto path = circle_path();
+  ConvoyGains g;
+  const BicycleModel model(VehicleParams{}, 0.05);
+  ConvoyInputs in;
+  in.target_speed = 5.0;
+  in.ego = on_circle(*path, 30.0, 5.0, 0.33).x;
+  in.follow = on_circle(*path, 24.0, 5.0, 0.33);  // first truck: follower only
+
+  auto refs = std::make_unique<ConvoyReferences<N>>();
+  ASSERT_EQ(build_references(*path, in, g, model, *refs), ReferenceStatus::kOk);
+  EXPECT_FALSE(refs->has_lead);
+  EXPECT_TRUE(refs->has_follow);
+  std::array<QuadraticStateCost<kNx>, N + 1> costs;
+  collapse_costs(*refs, g, costs);
+  const StateMatrix Qexp = StateMatrix(g.q_traj.asDiagonal()) +
+                           refs->w_follow * StateMatrix(g.q_follow.asDiagonal());
+  EXPECT_TRUE(costs[3].Q.isApprox(Qexp));
+
+  in.follow.reset();  // alone: path tracking only
+  ASSERT_EQ(build_references(*path, in, g, model, *refs), ReferenceStatus::kOk);
+  collapse_costs(*refs, g, costs);
+  EXPECT_TRUE(costs[3].Q.isApprox(StateMatrix(g.q_traj.asDiagonal())));
+  EXPECT_TRUE(costs[N].Q.isApprox(StateMatrix(g.q_terminal.asDiagonal())));
+  EXPECT_NEAR(costs[5].value(refs->traj[5]), 0.0, 1e-9);  // zero at its reference
+}
+
+TEST(ConvoyReferences, YawReferenceIsUnwrappedNextToTheTruck) {
+  auto path = circle_path();
+  const BicycleModel model(VehicleParams{}, 0.05);
+  ConvoyInputs in;
+  in.target_speed = 5.0;
+  // On the circle near s = pi r the heading passes +-pi; a truck whose yaw has been
+  // integrated to 3 pi must get references near 3 pi, not near pi or -pi.
+  const double s = std::numbers::pi / 2 * kR;
+  in.ego = on_circle(*path, s, 5.0, 0.33).x;
+  in.ego(kYaw) += 2 * std::numbers::pi;
+  auto refs = std::make_unique<ConvoyReferences<N>>();
+  ASSERT_EQ(build_references(*path, in, ConvoyGains{}, model, *refs), ReferenceStatus::kOk);
+  for (int k = 0; k <= N; ++k) {
+    EXPECT_NEAR(refs->traj[k](kYaw), in.ego(kYaw) + 5.0 * 0.05 * k / kR, 1e-2) << k;
+  }
+}
