@@ -18,7 +18,7 @@ cost:
   # Diagonals over the state (px [m], py [m], yaw [rad], v [m/s]) and control (accel, steer).
   q_traj: [1.0, 1.0, 0.5, 0.5]       # Q, path tracking; each allowed [0, 1e6]
   q_terminal: [2.0, 2.0, 1.0, 1.0]   # Q_f, terminal path tracking; each allowed [0, 1e6]
-  r: [0.1, 1.0]                      # R on (accel, steer); each allowed [1e-6, 1e6]
+  r: [0.1, 5.0]                      # R on (accel, steer); each allowed [1e-6, 1e6]
   q_lead: [4.0, 4.0, 0.0, 0.2]       # Q_lead, toward d_ref behind the lead; each allowed [0, 1e6]
   q_follow: [2.0, 2.0, 0.0, 0.1]     # Q_follow, toward d_ref ahead of the follower; each allowed [0, 1e6]
 
@@ -34,8 +34,8 @@ convoy:
 
 solver:
   max_iterations: 10       # [-] hard cap per period, allowed whole numbers [1, 100]
-  cost_tolerance: 1.0e-6   # [-] relative cost decrease that ends a solve, allowed [1e-12, 0.1]
-  step_tolerance: 1.0e-6   # [-] relative step that ends a solve, allowed [1e-12, 0.1]
+  cost_tolerance: 1.0e-4   # [-] relative cost decrease that ends a solve, allowed [1e-12, 0.1]
+  step_tolerance: 1.0e-4   # [-] relative step that ends a solve, allowed [1e-12, 0.1]
   mu_init: 1.0e-6          # [-] initial regularisation, allowed [0, 1e3]
   mu_min: 1.0e-9           # [-] regularisation below this becomes 0, allowed [0, 1e-3]
   mu_max: 1.0e8            # [-] regularisation above this aborts, allowed [1, 1e12]

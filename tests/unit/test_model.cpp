@@ -48,6 +48,25 @@ TEST(BicycleModel, JacobiansMatchCentralFiniteDifferences) {
   }
 }
 
+TEST(BicycleModel, StepIsTheTextbookRk4OfTheContinuousModel) {
+  using K = BicycleKinematics<double>;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> pos(-50, 50), yaw(-7, 7), v(-1, 9), a(-6, 4), steer(-0.45, 0.45);
+  const double L = 0.33;
+  for (double h : {0.01, 0.02, 0.2}) {
+    for (int trial = 0; trial < 500; ++trial) {
+      const State x(pos(rng), pos(rng), yaw(rng), v(rng));
+      const Control u(a(rng), steer(rng));
+      const State k1 = K::f(x, u, L);
+      const State k2 = K::f(x + 0.5 * h * k1, u, L);
+      const State k3 = K::f(x + 0.5 * h * k2, u, L);
+      const State k4 = K::f(x + h * k3, u, L);
+      const State rk4 = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+      ASSERT_LT((K::step(x, u, h, L) - rk4).cwiseAbs().maxCoeff(), 1e-12);
+    }
+  }
+}
+
 TEST(BicycleModel, ConstantSteeringDrivesTheKinematicCircle) {
   // v tan(delta)/L is the yaw rate: one full turn takes 2 pi L / (v tan delta).
   VehicleParams p;

@@ -1,8 +1,8 @@
 #pragma once
 // Kinematic bicycle model about the rear axle, discretised with classic RK4 over one
 // control period. The Jacobians A = d x+/d x and B = d x+/d u are those of the RK4 map
-// itself (chain rule through the four stages), so they are exact for the discrete model
-// the solver optimises, not an Euler approximation of it.
+// itself, so they are exact for the discrete model the solver optimises, not an Euler
+// approximation of it.
 //
 // Continuous model (paper section 4, state (px, py, yaw, v), control (a, delta)):
 //   px' = v cos(yaw),  py' = v sin(yaw),  yaw' = v tan(delta) / wheelbase,  v' = a
@@ -21,9 +21,20 @@ struct VehicleParams {
   double steer_max = 0.45;       // [rad], symmetric |delta| <= steer_max
 };
 
-// Continuous dynamics and its Jacobians, generic in the scalar so that the same code
-// gives double precision for the controller and forward-mode derivatives for tests and
-// the IPOPT reference solver (exact Hessians).
+// Continuous dynamics, its RK4 step and the step's exact Jacobians, generic in the
+// scalar so that the same code gives double precision for the controller and
+// forward-mode derivatives (Eigen AutoDiff) for the IPOPT reference solver's Hessians.
+//
+// RK4 simplifies for this model: the stage derivatives depend on yaw and v only, v is
+// affine in time (v1 = v, v2 = v3 = v + a h/2, v4 = v + a h) and the stage yaws are
+// explicit (th1 = yaw, th2 = yaw + h/2 v1 k, th3 = yaw + h/2 v2 k, th4 = yaw + h v2 k,
+// with curvature k = tan(delta) / wheelbase). So
+//   px+  = px  + h/6 (v1 cos th1 + 2 v2 cos th2 + 2 v2 cos th3 + v4 cos th4)
+//   py+  = py  + h/6 (v1 sin th1 + 2 v2 sin th2 + 2 v2 sin th3 + v4 sin th4)
+//   yaw+ = yaw + h/6 k (v1 + 4 v2 + v4),   v+ = v + a h,
+// which is the classic four-stage RK4 exactly (tests/unit/test_model.cpp checks it
+// against a textbook RK4 of f), written as scalars: at -O2 this is about twice as fast
+// as the same arithmetic through Eigen 4-vector expressions.
 template <class S>
 struct BicycleKinematics {
   using Vx = Eigen::Matrix<S, kNx, 1>;
@@ -43,65 +54,99 @@ struct BicycleKinematics {
     return d;
   }
 
-  static void jacobians(const Vx& x, const Vu& u, double wheelbase, Mxx& fx, Mxu& fu) {
+  static Vx step(const Vx& x, const Vu& u, double h, double wheelbase) {
+    return step_impl<false>(x, u, h, wheelbase, nullptr, nullptr);
+  }
+
+  static Vx step_linearized(const Vx& x, const Vu& u, double h, double wheelbase, Mxx& A,
+                            Mxu& B) {
+    return step_impl<true>(x, u, h, wheelbase, &A, &B);
+  }
+
+ private:
+  template <bool kJacobians>
+  static Vx step_impl(const Vx& x, const Vu& u, double h, double wheelbase, Mxx* A, Mxu* B) {
     using std::cos;
     using std::sin;
     using std::tan;
-    const S c = cos(x(kYaw));
-    const S s = sin(x(kYaw));
-    const S t = tan(u(kSteer));
-    const S cd = cos(u(kSteer));
-    fx.setZero();
-    fx(kPx, kYaw) = -x(kV) * s;
-    fx(kPx, kV) = c;
-    fx(kPy, kYaw) = x(kV) * c;
-    fx(kPy, kV) = s;
-    fx(kYaw, kV) = t / wheelbase;
-    fu.setZero();
-    fu(kYaw, kSteer) = x(kV) / (wheelbase * cd * cd);
-    fu(kV, kAccel) = S(1.0);
-  }
+    const S a = u(kAccel);
+    const S k = tan(u(kSteer)) / wheelbase;
+    const S v1 = x(kV);
+    const S v2 = v1 + (0.5 * h) * a;
+    const S v4 = v1 + h * a;
+    const S th[4] = {x(kYaw), x(kYaw) + (0.5 * h) * v1 * k, x(kYaw) + (0.5 * h) * v2 * k,
+                     x(kYaw) + h * v2 * k};
+    const S vs[4] = {v1, v2, v2, v4};
+    const double w[4] = {1.0, 2.0, 2.0, 1.0};
+    S c[4], s[4];
+    for (int i = 0; i < 4; ++i) {
+      c[i] = cos(th[i]);
+      s[i] = sin(th[i]);
+    }
+    const double h6 = h / 6.0;
+    Vx out;
+    out(kPx) = x(kPx) + h6 * (vs[0] * c[0] + 2.0 * vs[1] * c[1] + 2.0 * vs[2] * c[2] + vs[3] * c[3]);
+    out(kPy) = x(kPy) + h6 * (vs[0] * s[0] + 2.0 * vs[1] * s[1] + 2.0 * vs[2] * s[2] + vs[3] * s[3]);
+    out(kYaw) = x(kYaw) + h6 * k * (v1 + 4.0 * v2 + v4);
+    out(kV) = v1 + h * a;
 
-  // One RK4 step of length dt.
-  static Vx step(const Vx& x, const Vu& u, double dt, double wheelbase) {
-    const Vx k1 = f(x, u, wheelbase);
-    const Vx k2 = f(x + (0.5 * dt) * k1, u, wheelbase);
-    const Vx k3 = f(x + (0.5 * dt) * k2, u, wheelbase);
-    const Vx k4 = f(x + dt * k3, u, wheelbase);
-    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  }
+    if constexpr (kJacobians) {
+      // Derivatives over z = (px, py, yaw, v, accel, steer).
+      enum { zPx, zPy, zYaw, zV, zA, zD, kNz };
+      const S cd = cos(u(kSteer));
+      const S dk = S(1.0) / (wheelbase * cd * cd);  // dk / d delta
+      // Explicit zeros: a default-constructed AutoDiff scalar is uninitialised.
+      S dth[4][kNz], dv[4][kNz];
+      for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j < kNz; ++j) dth[i][j] = dv[i][j] = S(0.0);
+        dth[i][zYaw] = S(1.0);
+        dv[i][zV] = S(1.0);
+      }
+      // th2 = yaw + h/2 v1 k
+      dth[1][zV] = 0.5 * h * k;
+      dth[1][zD] = 0.5 * h * v1 * dk;
+      // th3 = yaw + h/2 v2 k, v2 = v + a h/2
+      dth[2][zV] = 0.5 * h * k;
+      dth[2][zA] = 0.25 * h * h * k;
+      dth[2][zD] = 0.5 * h * v2 * dk;
+      // th4 = yaw + h v2 k
+      dth[3][zV] = h * k;
+      dth[3][zA] = 0.5 * h * h * k;
+      dth[3][zD] = h * v2 * dk;
+      dv[1][zA] = S(0.5 * h);
+      dv[2][zA] = S(0.5 * h);
+      dv[3][zA] = S(h);
 
-  // RK4 step and its exact Jacobians.
-  static Vx step_linearized(const Vx& x, const Vu& u, double dt, double wheelbase, Mxx& A,
-                            Mxu& B) {
-    Mxx fx;
-    Mxu fu;
-    const Vx k1 = f(x, u, wheelbase);
-    jacobians(x, u, wheelbase, fx, fu);
-    const Mxx k1x = fx;
-    const Mxu k1u = fu;
+      S jpx[kNz], jpy[kNz], jyaw[kNz];
+      for (int j = 0; j < kNz; ++j) jpx[j] = jpy[j] = jyaw[j] = S(0.0);
+      jpx[zPx] = S(1.0);
+      jpy[zPy] = S(1.0);
+      for (int i = 0; i < 4; ++i) {
+        const S wc = h6 * w[i] * c[i], ws = h6 * w[i] * s[i];
+        const S wvs = h6 * w[i] * vs[i] * s[i], wvc = h6 * w[i] * vs[i] * c[i];
+        for (int j = 0; j < kNz; ++j) {
+          jpx[j] += wc * dv[i][j] - wvs * dth[i][j];
+          jpy[j] += ws * dv[i][j] + wvc * dth[i][j];
+        }
+      }
+      // yaw+ = yaw + h/6 k (3 v + 3 a h)
+      jyaw[zYaw] = S(1.0);
+      jyaw[zV] = h6 * k * 6.0;
+      jyaw[zA] = h6 * k * 3.0 * h;
+      jyaw[zD] = h6 * dk * (v1 + 4.0 * v2 + v4);
 
-    const Vx x2 = x + (0.5 * dt) * k1;
-    const Vx k2 = f(x2, u, wheelbase);
-    jacobians(x2, u, wheelbase, fx, fu);
-    const Mxx k2x = fx * (Mxx::Identity() + (0.5 * dt) * k1x);
-    const Mxu k2u = fx * ((0.5 * dt) * k1u) + fu;
-
-    const Vx x3 = x + (0.5 * dt) * k2;
-    const Vx k3 = f(x3, u, wheelbase);
-    jacobians(x3, u, wheelbase, fx, fu);
-    const Mxx k3x = fx * (Mxx::Identity() + (0.5 * dt) * k2x);
-    const Mxu k3u = fx * ((0.5 * dt) * k2u) + fu;
-
-    const Vx x4 = x + dt * k3;
-    const Vx k4 = f(x4, u, wheelbase);
-    jacobians(x4, u, wheelbase, fx, fu);
-    const Mxx k4x = fx * (Mxx::Identity() + dt * k3x);
-    const Mxu k4u = fx * (dt * k3u) + fu;
-
-    A = Mxx::Identity() + (dt / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-    B = (dt / 6.0) * (k1u + 2.0 * k2u + 2.0 * k3u + k4u);
-    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+      const S* rows[3] = {jpx, jpy, jyaw};
+      for (int r = 0; r < 3; ++r) {
+        for (int j = 0; j < kNx; ++j) (*A)(r, j) = rows[r][j];
+        (*B)(r, 0) = rows[r][zA];
+        (*B)(r, 1) = rows[r][zD];
+      }
+      A->row(kV).setZero();
+      (*A)(kV, kV) = S(1.0);
+      (*B)(kV, 0) = S(h);
+      (*B)(kV, 1) = S(0.0);
+    }
+    return out;
   }
 };
 

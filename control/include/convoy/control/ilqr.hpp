@@ -52,6 +52,7 @@ struct SolveResult {
   SolveStatus status = SolveStatus::kInvalidInput;
   int iterations = 0;         // accepted iLQR steps
   int backward_passes = 0;
+  int forward_passes = 0;     // line-search rollouts
   double cost = kNaN;          // cost of the returned solution
   double initial_cost = kNaN;  // cost of the warm start
   double mu = 0.0;
@@ -191,6 +192,7 @@ class Ilqr {
       double J_new = J;
       double alpha = 1.0;
       for (int ls = 0; ls < options_.line_search_steps; ++ls, alpha *= 0.5) {
+        ++res.forward_passes;
         if (!rollout_closed_loop(alpha)) continue;
         J_new = trajectory_cost(Xc_, Uc_);
         if (!std::isfinite(J_new)) continue;
