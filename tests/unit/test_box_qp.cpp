@@ -1,6 +1,8 @@
 // Box-QP against exhaustive search over the faces of the box (2-D, exact optimum).
 #include <random>
 
+#include <Eigen/Dense>
+
 #include <gtest/gtest.h>
 
 #include "convoy/control/box_qp.hpp"

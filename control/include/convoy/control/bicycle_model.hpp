@@ -78,11 +78,20 @@ struct BicycleKinematics {
                      x(kYaw) + h * v2 * k};
     const S vs[4] = {v1, v2, v2, v4};
     const double w[4] = {1.0, 2.0, 2.0, 1.0};
+    // th2 = th1 + da, th3 = th1 + db, th4 = th3 + db: three sincos calls (th1, da, db)
+    // and exact angle addition instead of four sincos calls, the largest cost of a step.
+    const S da = th[1] - th[0];
+    const S db = th[2] - th[0];
+    const S ca = cos(da), sa = sin(da), cb = cos(db), sb = sin(db);
     S c[4], s[4];
-    for (int i = 0; i < 4; ++i) {
-      c[i] = cos(th[i]);
-      s[i] = sin(th[i]);
-    }
+    c[0] = cos(th[0]);
+    s[0] = sin(th[0]);
+    c[1] = c[0] * ca - s[0] * sa;
+    s[1] = s[0] * ca + c[0] * sa;
+    c[2] = c[0] * cb - s[0] * sb;
+    s[2] = s[0] * cb + c[0] * sb;
+    c[3] = c[2] * cb - s[2] * sb;
+    s[3] = s[2] * cb + c[2] * sb;
     const double h6 = h / 6.0;
     Vx out;
     out(kPx) = x(kPx) + h6 * (vs[0] * c[0] + 2.0 * vs[1] * c[1] + 2.0 * vs[2] * c[2] + vs[3] * c[3]);

@@ -4,10 +4,62 @@
 // ICRA 2014, Algorithm 3). Fixed size, no allocation. Besides the solution it returns
 // which coordinates are clamped and a Cholesky factor of H on the free subspace, which
 // the control-limited backward pass needs to form feedback gains for free controls only.
-#include <Eigen/Cholesky>
+#include <cmath>
+
 #include <Eigen/Core>
 
 namespace convoy::control {
+
+// Cholesky factor of a small SPD matrix with fully unrolled loops. For NU = 2 Eigen's
+// LLT solve goes through its general triangular-solve kernels, which cost more than the
+// arithmetic here.
+template <int n>
+class SmallCholesky {
+ public:
+  using Matrix = Eigen::Matrix<double, n, n>;
+
+  // Returns false when the matrix is not (numerically) positive definite.
+  bool compute(const Matrix& A) {
+    ok_ = true;
+    for (int j = 0; j < n; ++j) {
+      double d = A(j, j);
+      for (int k = 0; k < j; ++k) d -= L_(j, k) * L_(j, k);
+      if (!(d > 0.0)) {
+        ok_ = false;
+        return false;
+      }
+      L_(j, j) = std::sqrt(d);
+      for (int i = j + 1; i < n; ++i) {
+        double v = A(i, j);
+        for (int k = 0; k < j; ++k) v -= L_(i, k) * L_(j, k);
+        L_(i, j) = v / L_(j, j);
+      }
+    }
+    return true;
+  }
+  [[nodiscard]] bool ok() const { return ok_; }
+
+  // Solves A X = B in place for any number of right-hand sides.
+  template <int m>
+  void solve_in_place(Eigen::Matrix<double, n, m>& B) const {
+    for (int c = 0; c < m; ++c) {
+      for (int i = 0; i < n; ++i) {  // L y = b
+        double v = B(i, c);
+        for (int k = 0; k < i; ++k) v -= L_(i, k) * B(k, c);
+        B(i, c) = v / L_(i, i);
+      }
+      for (int i = n - 1; i >= 0; --i) {  // L' x = y
+        double v = B(i, c);
+        for (int k = i + 1; k < n; ++k) v -= L_(k, i) * B(k, c);
+        B(i, c) = v / L_(i, i);
+      }
+    }
+  }
+
+ private:
+  Matrix L_ = Matrix::Identity();
+  bool ok_ = false;
+};
 
 template <int NU>
 struct BoxQpResult {
@@ -18,7 +70,7 @@ struct BoxQpResult {
   // Cholesky of H with clamped rows/columns replaced by identity rows/columns: solving
   // with it gives H_ff^-1 on the free coordinates and 0 on the clamped ones when the
   // right-hand side is zeroed there.
-  Eigen::LLT<Matrix> free_factor;
+  SmallCholesky<NU> free_factor;
   bool ok = false;  // false when H is not positive definite on the free subspace
   int iterations = 0;
 };
@@ -73,7 +125,8 @@ class BoxQp {
       if (grad_free.norm() < kMinGradient) break;
 
       // Newton step on the free subspace: -H_ff^-1 (g + H x)_f.
-      Vector dir = -r.free_factor.solve(grad_free);
+      Vector dir = -grad_free;
+      r.free_factor.solve_in_place(dir);
       for (int i = 0; i < NU; ++i) {
         if (clamped(i)) dir(i) = 0.0;
       }
@@ -116,8 +169,7 @@ class BoxQp {
         Hf(i, i) = 1.0;
       }
     }
-    r.free_factor.compute(Hf);
-    return r.free_factor.info() == Eigen::Success;
+    return r.free_factor.compute(Hf);
   }
 };
 

@@ -244,14 +244,14 @@ class Ilqr {
 
   [[nodiscard]] bool problem_valid() const {
     const Problem& p = problem_;
-    if (!p.x0.allFinite() || !p.R.allFinite() || !p.u_min.allFinite() || !p.u_max.allFinite())
+    if (!all_finite(p.x0) || !all_finite(p.R) || !all_finite(p.u_min) || !all_finite(p.u_max))
       return false;
     if ((p.u_min.array() > p.u_max.array()).any()) return false;
     for (const auto& c : p.state_cost) {
-      if (!c.Q.allFinite() || !c.y.allFinite() || !std::isfinite(c.z)) return false;
+      if (!all_finite(c.Q) || !all_finite(c.y) || !std::isfinite(c.z)) return false;
     }
     for (const auto& u : U_) {
-      if (!u.allFinite()) return false;
+      if (!all_finite(u)) return false;
     }
     return true;
   }
@@ -260,7 +260,7 @@ class Ilqr {
     X[0] = problem_.x0;
     for (int k = 0; k < N; ++k) {
       X[k + 1] = model_.step(X[k], U[k]);
-      if (!X[k + 1].allFinite()) return false;
+      if (!all_finite(X[k + 1])) return false;
     }
     return true;
   }
@@ -273,7 +273,7 @@ class Ilqr {
       u.noalias() += K_[k] * (Xc_[k] - X_[k]);
       Uc_[k] = u.cwiseMax(p.u_min).cwiseMin(p.u_max);
       Xc_[k + 1] = model_.step(Xc_[k], Uc_[k]);
-      if (!Xc_[k + 1].allFinite()) return false;
+      if (!all_finite(Xc_[k + 1])) return false;
     }
     return true;
   }
@@ -306,14 +306,15 @@ class Ilqr {
       Quu_reg.diagonal().array() += mu;
 
       BoxQp<NU>::solve(Quu_reg, Qu, p.u_min - U_[k], p.u_max - U_[k], d_[k], qp_);
-      if (!qp_.ok || !qp_.x.allFinite()) return false;
+      if (!qp_.ok || !all_finite(qp_.x)) return false;
       d_[k] = qp_.x;
       // Feedback only on free controls: clamped rows of K are zero.
       MatUX rhs = Qux;
       for (int i = 0; i < NU; ++i) {
         if (qp_.clamped(i)) rhs.row(i).setZero();
       }
-      K_[k] = -qp_.free_factor.solve(rhs);
+      qp_.free_factor.solve_in_place(rhs);
+      K_[k] = -rhs;
       for (int i = 0; i < NU; ++i) {
         if (qp_.clamped(i)) K_[k].row(i).setZero();
       }
@@ -331,7 +332,7 @@ class Ilqr {
       Vxx_.noalias() += K.transpose() * Qux;
       Vxx_.noalias() += Qux.transpose() * K;
       Vxx_ = 0.5 * (Vxx_ + Vxx_.transpose()).eval();
-      if (!Vx_.allFinite() || !Vxx_.allFinite()) return false;
+      if (!all_finite(Vx_) || !all_finite(Vxx_)) return false;
     }
     return true;
   }

@@ -1,5 +1,6 @@
 #pragma once
 // Fixed dimensions and small value types shared by the whole controller.
+#include <cmath>
 #include <limits>
 
 #include <Eigen/Core>
@@ -27,6 +28,15 @@ using Vec2 = Eigen::Vector2d;
 
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// True when every coefficient is finite. One sum instead of Eigen's allFinite(), which
+// compiles to (x - x == x - x) over the whole matrix: NaN and +-Inf both make the sum
+// non-finite. (A sum that overflows from finite values near 1e308 also reads as not
+// finite, which is the right answer for controller data too.)
+template <class Derived>
+[[nodiscard]] inline bool all_finite(const Eigen::MatrixBase<Derived>& m) {
+  return std::isfinite(m.sum());
+}
 
 // Wraps an angle to (-pi, pi].
 double wrap_angle(double a);
