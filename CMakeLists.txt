@@ -40,6 +40,7 @@ find_package(CLI11 REQUIRED)
 
 add_subdirectory(control)
 add_subdirectory(config)
+add_subdirectory(hal)
 add_subdirectory(app)
 
 if(CONVOY_BUILD_TESTS)

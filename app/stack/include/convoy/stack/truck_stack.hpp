@@ -1,0 +1,86 @@
+#pragma once
+// The per-truck stack: everything one truck decides in one control period.
+//
+//   step(inputs, t) -> outputs
+//
+// It never reads a clock, a socket or a file: time, the ego estimate and the neighbours'
+// last reports come in, the actuator command and diagnostics go out. The lock-step
+// simulator calls it for L trucks; convoyd calls the same object from its control task.
+// Fixed allocation: construct at init, then step() allocates nothing.
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "convoy/control/convoy_controller.hpp"
+#include "convoy/control/path.hpp"
+#include "convoy/hal/types.hpp"
+
+namespace convoy::stack {
+
+// A neighbour's last report as received (the minimal neighbour state).
+struct NeighbourReport {
+  double t_sample = 0.0;  // [s], when the sender sampled its state
+  double px = 0, py = 0, yaw = 0, v = 0;  // world frame, rear axle [m, m, rad, m/s]
+  double steer = 0.0;     // [rad]
+};
+
+struct StackInputs {
+  hal::Odometry ego{};
+  std::optional<NeighbourReport> lead;    // truck i-1, absent for the first truck
+  std::optional<NeighbourReport> follow;  // truck i+1, absent for the last truck
+  double target_speed = 0.0;              // v_t [m/s], from the mission (leader command)
+};
+
+enum class Mode : std::uint8_t {
+  kConvoy,    // normal: convoy iLQR on the path
+  kLeadLost,  // a follower without a fresh lead report: controlled stop on its path
+  kFallback,  // invalid input or solver failure this period: braking, steering held
+};
+[[nodiscard]] const char* to_string(Mode m);
+
+struct StackParams {
+  control::ControllerParams controller{};
+  double neighbour_timeout_s = 0.5;  // reports older than this are ignored [s]
+  double breadcrumb_spacing_m = 0.25;  // followers' path resolution [m]
+  // Look-ahead into the plan for the setpoints, compensating the actuators' lag [s].
+  double speed_lead_s = 0.12;
+  double steer_lead_s = 0.04;
+  double max_speed = 9.0;  // setpoint cap [m/s]
+};
+
+struct StackOutputs {
+  hal::ActuatorCommand cmd{};
+  Mode mode = Mode::kConvoy;
+  control::SolveStatus status = control::SolveStatus::kInvalidInput;
+  int iterations = 0;
+  double ego_s = 0.0;          // arc length on this truck's path [m]
+  double d_ref_lead = 0.0;     // [m], 0 without a lead
+  bool lead_used = false;
+  bool follow_used = false;
+};
+
+template <int N>
+class TruckStack {
+ public:
+  // `path`: a predefined path (the leader's mission path, or a path every truck knows).
+  // Without one the truck builds its path from the lead truck's reported positions.
+  TruckStack(const StackParams& p, const control::Path* path);
+
+  StackOutputs step(const StackInputs& in, double t);
+
+  [[nodiscard]] const control::Path& path() const { return *path_; }
+  [[nodiscard]] const control::ConvoyController<N>& controller() const { return controller_; }
+
+ private:
+  std::optional<control::NeighbourState> fresh(const std::optional<NeighbourReport>& r, double t) const;
+  void add_breadcrumb(const control::Vec2& p);
+
+  StackParams params_;
+  std::unique_ptr<control::Path> path_;
+  bool own_path_;  // true: breadcrumbs
+  control::ConvoyController<N> controller_;
+  double last_crumb_t_ = -1e300;
+  double ego_s_ = control::kNaN;
+};
+
+}  // namespace convoy::stack

@@ -1,0 +1,123 @@
+#include "convoy/stack/truck_stack.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace convoy::stack {
+
+using control::Control;
+using control::State;
+using control::Vec2;
+
+const char* to_string(Mode m) {
+  switch (m) {
+    case Mode::kConvoy: return "convoy";
+    case Mode::kLeadLost: return "lead_lost";
+    case Mode::kFallback: return "fallback";
+  }
+  return "unknown";
+}
+
+template <int N>
+TruckStack<N>::TruckStack(const StackParams& p, const control::Path* path)
+    : params_(p), path_(std::make_unique<control::Path>()), own_path_(path == nullptr), controller_(p.controller) {
+  if (path) *path_ = *path;
+}
+
+template <int N>
+std::optional<control::NeighbourState> TruckStack<N>::fresh(const std::optional<NeighbourReport>& r,
+                                                           double t) const {
+  if (!r) return std::nullopt;
+  const double age = t - r->t_sample;
+  if (!(age >= -1e-6 && age <= params_.neighbour_timeout_s)) return std::nullopt;
+  control::NeighbourState n;
+  n.x = State(r->px, r->py, r->yaw, r->v);
+  n.steer = r->steer;
+  if (!control::all_finite(n.x) || !std::isfinite(n.steer)) {
+    return n;  // handed on: the controller reports invalid input and brakes
+  }
+  // Bring the report to now: hold its speed and steering over its age.
+  if (age > 1e-6) {
+    n.x = control::BicycleKinematics<double>::step(n.x, Control(0.0, n.steer), age,
+                                                   params_.controller.vehicle.wheelbase_m);
+  }
+  return n;
+}
+
+template <int N>
+void TruckStack<N>::add_breadcrumb(const Vec2& p) {
+  if (!own_path_) return;
+  if (path_->size() > 0 && (p - path_->vertex(path_->size() - 1)).norm() < params_.breadcrumb_spacing_m) return;
+  (void)path_->append(p);
+}
+
+template <int N>
+StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
+  StackOutputs out;
+  const State ego(in.ego.px, in.ego.py, in.ego.yaw, in.ego.v);
+
+  control::ConvoyInputs ci;
+  ci.ego = ego;
+  ci.ego_s_hint = ego_s_;
+  ci.target_speed = in.target_speed;
+  ci.lead = fresh(in.lead, t);
+  ci.follow = fresh(in.follow, t);
+
+  // A follower's path is where its lead has been. It starts at the follower itself so a
+  // scattered start has a path before the lead has laid one.
+  if (own_path_) {
+    if (path_->size() == 0 && control::all_finite(ego)) add_breadcrumb(ego.head<2>());
+    if (in.lead && in.lead->t_sample > last_crumb_t_ && std::isfinite(in.lead->px) && std::isfinite(in.lead->py)) {
+      add_breadcrumb({in.lead->px, in.lead->py});
+      last_crumb_t_ = in.lead->t_sample;
+    }
+  }
+
+  const bool is_follower = own_path_ || in.lead.has_value();
+  out.mode = Mode::kConvoy;
+  if (is_follower && !ci.lead) {
+    out.mode = Mode::kLeadLost;  // stop on the path where we are
+    ci.target_speed = 0.0;
+  }
+  if (own_path_ && !path_->usable()) {
+    // No path yet (lead not heard): hold still.
+    out.mode = ci.lead ? Mode::kConvoy : Mode::kLeadLost;
+    out.cmd = {0.0, 0.0};
+    out.status = control::SolveStatus::kInvalidInput;
+    return out;
+  }
+
+  const control::ControllerOutput co = controller_.solve(*path_, ci);
+  out.status = co.solve.status;
+  out.iterations = co.solve.iterations;
+  out.lead_used = ci.lead.has_value();
+  out.follow_used = ci.follow.has_value();
+  out.d_ref_lead = controller_.references().d_ref_lead;
+  if (std::isfinite(co.ego_s)) {
+    ego_s_ = co.ego_s;
+    out.ego_s = co.ego_s;
+  }
+
+  const double dt = params_.controller.dt;
+  const double v_now = std::isfinite(ego(control::kV)) ? std::max(0.0, ego(control::kV)) : 0.0;
+  if (co.u_from_solver) {
+    const auto& X = controller_.solver().states();
+    const auto& U = controller_.solver().controls();
+    const int ks = std::clamp(static_cast<int>(std::lround(params_.speed_lead_s / dt)), 1, N);
+    const int kd = std::clamp(static_cast<int>(std::lround(params_.steer_lead_s / dt)), 0, N - 1);
+    out.cmd.speed = std::clamp(X[ks](control::kV), 0.0, params_.max_speed);
+    out.cmd.steer = U[kd](control::kSteer);
+  } else {
+    out.mode = Mode::kFallback;
+    out.cmd.speed = std::max(0.0, v_now + co.u(control::kAccel) * params_.speed_lead_s);
+    out.cmd.steer = co.u(control::kSteer);
+  }
+  if (!std::isfinite(out.cmd.speed) || !std::isfinite(out.cmd.steer)) out.cmd = {0.0, 0.0};
+  return out;
+}
+
+template class TruckStack<20>;
+template class TruckStack<40>;
+template class TruckStack<80>;
+
+}  // namespace convoy::stack
