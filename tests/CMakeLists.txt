@@ -35,4 +35,19 @@ convoy_test(test_config  LABELS unit SOURCES unit/test_config.cpp  LIBS convoy::
 convoy_test(test_realtime_alloc LABELS realtime SOURCES unit/test_realtime_alloc.cpp
             LIBS convoy::control convoy::config convoy_alloc_counter)
 
+convoy_test(test_scenario LABELS unit SOURCES unit/test_scenario.cpp LIBS convoy::sim convoy::config)
+convoy_test(test_world LABELS unit SOURCES unit/test_world.cpp LIBS convoy::hal_mock)
+convoy_test(test_sim LABELS sim SOURCES unit/test_sim.cpp LIBS convoy::sim convoy::config)
+
+# The command line: a bad scenario file is exit code 2 with file, line and key.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_scenario.yaml "name: x\nduration_s: 10\ntrucks: 0\ntarget_speed: 4\npath: {type: line, length: 50}\n")
+add_test(NAME cli.sim_bad_scenario COMMAND convoy-sim run ${CMAKE_CURRENT_BINARY_DIR}/bad_scenario.yaml)
+set_tests_properties(cli.sim_bad_scenario PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "bad_scenario.yaml:3: key 'trucks' = 0 is out of range")
+add_test(NAME cli.sim_bad_scenario_exit_code COMMAND sh -c "$<TARGET_FILE:convoy-sim> run ${CMAKE_CURRENT_BINARY_DIR}/bad_scenario.yaml; test $? -eq 2")
+set_tests_properties(cli.sim_bad_scenario_exit_code PROPERTIES LABELS cli)
+add_test(NAME cli.sim_run_infinity_json COMMAND convoy-sim run ${PROJECT_SOURCE_DIR}/config/scenarios/infinity.yaml --json --no-timing)
+set_tests_properties(cli.sim_run_infinity_json PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "\"scenario\":\"infinity\",\"controller\":\"convoy\",\"trucks\":3,\"seed\":1")
+
 add_subdirectory(bench)

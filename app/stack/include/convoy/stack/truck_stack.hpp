@@ -41,7 +41,7 @@ enum class Mode : std::uint8_t {
 struct StackParams {
   control::ControllerParams controller{};
   double neighbour_timeout_s = 0.5;  // reports older than this are ignored [s]
-  double breadcrumb_spacing_m = 0.25;  // followers' path resolution [m]
+  double breadcrumb_spacing_m = 0.5;  // followers' path resolution [m]
   // Look-ahead into the plan for the setpoints, compensating the actuators' lag [s].
   double speed_lead_s = 0.12;
   double steer_lead_s = 0.04;

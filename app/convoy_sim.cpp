@@ -1,0 +1,168 @@
+// convoy-sim: the deterministic lock-step simulator.
+//
+//   convoy-sim run SCENARIO.yaml [--controller convoy|base] [--trucks L] [--seed S]
+//                  [--speed V] [--out DIR] [--json] [--no-timing] [--config FILE]
+//   convoy-sim table [--json] [--out DIR] [--seed S] [--no-timing] [--config FILE]
+//
+// Exit codes: 0 ok, 2 bad input (scenario, config, options), 1 anything else.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "convoy/config/controller_config.hpp"
+#include "convoy/sim/report.hpp"
+#include "convoy/sim/scenario.hpp"
+#include "convoy/sim/simulator.hpp"
+
+namespace {
+
+using namespace convoy;
+
+struct PaperRow {
+  const char* file;
+  const char* title;
+  double base_em1, ours_em1, base_em2, ours_em2;
+};
+// The paper's results table (section 6): average error metrics in metres.
+constexpr PaperRow kPaper[] = {
+    {"straight.yaml", "Straight line", 1.35, 0.31, 1.08, 0.44},
+    {"sine.yaml", "Sine curve", 1.12, 0.30, 0.80, 0.47},
+    {"infinity.yaml", "Infinity loop", 1.69, 0.32, 2.82, 0.73},
+    {"tight_turns.yaml", "Tight turn", 0.72, 0.18, 0.65, 0.37},
+    {"tunnel.yaml", "Tunnel", 10.20, 1.08, 10.94, 2.24},
+    {"race_track.yaml", "Race track", 3.77, 1.45, 2.29, 1.02},
+    {"column_room.yaml", "Column room", 1.91, 0.97, 5.61, 0.95},
+    {"corridor.yaml", "Long corridor", 3.78, 0.89, 5.14, 0.68},
+};
+
+sim::SimParams sim_params(const std::string& config) {
+  sim::SimParams p;
+  p.controller = config::load_controller_config(config);
+  p.base.wheelbase = p.controller.vehicle.wheelbase_m;
+  p.base.steer_max = p.controller.vehicle.steer_max;
+  p.base.min_gap = p.controller.gains.k_min_gap;
+  p.base.headway = p.controller.gains.lambda1;
+  return p;
+}
+
+void print_summary(const sim::RunResult& r, bool timing) {
+  std::printf("%s, %s controller, %d trucks, %.1f m/s, seed %llu, %.1f s simulated\n", r.scenario.c_str(),
+              r.controller.c_str(), r.trucks, r.target_speed, static_cast<unsigned long long>(r.seed), r.sim_seconds);
+  std::printf("  e_m1 mean %.3f m   e_m2 mean %.3f m   (desired gap %.2f m)\n", r.em1_mean, r.em2_mean, r.desired_gap);
+  std::printf("  min gap %.2f m   collisions %d   settle time %s   mean speed %.2f m/s   fallbacks %d\n", r.min_gap_m,
+              r.collisions, r.settle_time_s >= 0 ? (std::to_string(r.settle_time_s) + " s").c_str() : "never",
+              r.mean_speed, r.fallbacks);
+  for (const auto& c : r.collision_log) std::printf("  collision: %s\n", c.c_str());
+  if (timing) {
+    std::printf("  solve per truck and period: p50 %.1f us, p99 %.1f us; wall %.2f s (%.0fx real time)\n", r.solve_us_p50,
+                r.solve_us_p99, r.wall_seconds, r.sim_seconds / std::max(r.wall_seconds, 1e-9));
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"convoy-sim: the convoy in a simulated world, lock-step and deterministic"};
+  app.require_subcommand(1);
+  std::string config = std::string(CONVOY_CONFIG_DIR) + "/controller.yaml";
+  app.add_option("--config", config, "controller YAML")->check(CLI::ExistingFile);
+
+  auto* run = app.add_subcommand("run", "run one scenario");
+  std::string scenario_file, controller = "convoy", out_dir;
+  int trucks = 0;
+  std::uint64_t seed = 1;
+  double speed = -1.0;
+  bool json = false, no_timing = false;
+  run->add_option("scenario", scenario_file, "scenario YAML")->required();
+  run->add_option("--controller", controller, "convoy or base")->check(CLI::IsMember({"convoy", "base"}));
+  run->add_option("--trucks", trucks, "number of trucks (default: the scenario's)")->check(CLI::Range(1, 100));
+  run->add_option("--seed", seed, "random seed");
+  run->add_option("--speed", speed, "target speed [m/s] (default: the scenario's)")->check(CLI::Range(0.0, 10.0));
+  run->add_option("--out", out_dir, "write per-truck CSV and SVG pictures here");
+  run->add_flag("--json", json, "print one JSON object");
+  run->add_flag("--no-timing", no_timing, "leave out wall-clock figures (byte-identical output per seed)");
+
+  auto* table = app.add_subcommand("table", "all eight environments, both controllers, beside the paper");
+  std::string scen_dir = std::string(CONVOY_CONFIG_DIR) + "/scenarios";
+  table->add_option("--scenarios", scen_dir, "folder with the eight scenario files")->check(CLI::ExistingDirectory);
+  table->add_flag("--json", json, "print a JSON array of the runs");
+  table->add_option("--out", out_dir, "write each run's CSV and pictures under DIR/<scenario>-<controller>/");
+  table->add_option("--seed", seed, "random seed");
+  table->add_flag("--no-timing", no_timing, "leave out wall-clock figures");
+  // Subcommand options may also come before the subcommand.
+  app.fallthrough();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+
+  sim::SimParams params;
+  try {
+    params = sim_params(config);
+  } catch (const config::ConfigError& e) {
+    std::fprintf(stderr, "convoy-sim: %s\n", e.what());
+    return 2;
+  }
+
+  try {
+    if (*run) {
+      const sim::Scenario sc = sim::load_scenario(scenario_file);
+      sim::RunOptions o;
+      o.controller = controller == "base" ? sim::ControllerKind::kBase : sim::ControllerKind::kConvoy;
+      o.trucks = trucks;
+      o.seed = seed;
+      o.speed = speed;
+      o.record = !out_dir.empty();
+      const sim::RunResult r = sim::run(sc, params, o);
+      if (json) {
+        std::cout << sim::to_json(r, !no_timing).dump() << "\n";
+      } else {
+        print_summary(r, !no_timing);
+      }
+      if (!out_dir.empty()) {
+        const auto files = sim::write_outputs(out_dir, sc, r);
+        if (!json) std::printf("  pictures: %s/map.svg, %s/metrics.svg (and %zu CSV files)\n", out_dir.c_str(), out_dir.c_str(), files.size() - 2);
+      }
+      return 0;
+    }
+    // table
+    nlohmann::ordered_json all = nlohmann::ordered_json::array();
+    std::vector<std::string> lines;
+    lines.push_back("| Environment | e_m1 base (paper) | e_m1 ours (paper) | e_m1 base | e_m1 ours | e_m2 base (paper) | e_m2 ours (paper) | e_m2 base | e_m2 ours | collisions base/ours | min gap ours [m] |");
+    lines.push_back("|---|---|---|---|---|---|---|---|---|---|---|");
+    for (const PaperRow& row : kPaper) {
+      const sim::Scenario sc = sim::load_scenario(scen_dir + "/" + row.file);
+      sim::RunResult res[2];
+      for (int c = 0; c < 2; ++c) {
+        sim::RunOptions o;
+        o.controller = c == 0 ? sim::ControllerKind::kBase : sim::ControllerKind::kConvoy;
+        o.seed = seed;
+        o.record = !out_dir.empty();
+        res[c] = sim::run(sc, params, o);
+        all.push_back(sim::to_json(res[c], !no_timing));
+        if (!out_dir.empty()) (void)sim::write_outputs(out_dir + "/" + sc.name + "-" + res[c].controller, sc, res[c]);
+      }
+      char buf[512];
+      std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %d/%d | %.2f |", row.title,
+                    row.base_em1, row.ours_em1, res[0].em1_mean, res[1].em1_mean, row.base_em2, row.ours_em2,
+                    res[0].em2_mean, res[1].em2_mean, res[0].collisions, res[1].collisions, res[1].min_gap_m);
+      lines.push_back(buf);
+    }
+    if (json) {
+      std::cout << all.dump() << "\n";
+    } else {
+      for (const auto& l : lines) std::printf("%s\n", l.c_str());
+    }
+    return 0;
+  } catch (const sim::ScenarioError& e) {
+    std::fprintf(stderr, "convoy-sim: %s\n", e.what());
+    return 2;
+  }
+}

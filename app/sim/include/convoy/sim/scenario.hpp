@@ -1,0 +1,65 @@
+#pragma once
+// Scenario files (config/scenarios/*.yaml): one environment of the paper's evaluation,
+// or any environment a user writes in the same format (README, "Scenario files").
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "convoy/control/path.hpp"
+#include "convoy/hal/mock/world.hpp"
+
+namespace convoy::sim {
+
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct PathSpec {
+  enum class Kind { kLine, kSine, kFigureEight, kWaypoints };
+  Kind kind = Kind::kLine;
+  double length = 100.0;      // line, sine [m]
+  double heading = 0.0;       // line, sine: direction [rad]
+  double amplitude = 0.0;     // sine [m]
+  double wavelength = 50.0;   // sine [m]
+  double radius = 20.0;       // figure eight [m]
+  int loops = 1;              // figure eight, closed waypoints: repetitions
+  bool closed = false;        // waypoints: join the last to the first
+  std::vector<control::Vec2> waypoints;
+  control::Vec2 origin{0, 0}; // line, sine, figure eight: start point
+};
+
+struct SpeedCap {
+  int truck = 1;        // 1-based
+  double max_speed = 0; // [m/s]
+};
+
+struct Scenario {
+  std::string name;
+  std::string file;
+  std::string description;
+  double duration_s = 60.0;
+  int trucks = 3;
+  double target_speed = 5.0;        // [m/s]
+  PathSpec path;
+  bool path_known_to_followers = true;
+  double start_gap = 6.0;           // along the path between consecutive trucks [m]
+  double start_scatter = 0.0;       // random offset of the start positions [m]
+  double start_s = 0.0;             // the first truck's arc length on the path [m]
+  double leader_hold_s = 0.0;       // the first truck is held still until then [s]
+  std::vector<SpeedCap> speed_caps;
+  std::vector<hal::mock::Segment> walls;
+  std::vector<hal::mock::Circle> columns;
+  std::vector<hal::mock::GroundZone> ground;
+  hal::mock::LinkParams link;
+};
+
+// Reads and validates a scenario. Errors name the file, the line, the key and the
+// allowed values.
+[[nodiscard]] Scenario load_scenario(const std::string& file);
+[[nodiscard]] Scenario parse_scenario(const std::string& text, const std::string& source);
+
+// Builds the path the scenario describes (0.25 m between points).
+void build_path(const PathSpec& spec, control::Path& path);
+
+}  // namespace convoy::sim

@@ -1,0 +1,61 @@
+#pragma once
+// The deterministic lock-step simulator: L per-truck stacks against the mock world, in
+// simulated time. Same scenario, options and seed give the same run, bit for bit; only
+// the measured solve times (wall clock) differ between runs.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "convoy/control/base_controller.hpp"
+#include "convoy/control/convoy_controller.hpp"
+#include "convoy/sim/scenario.hpp"
+
+namespace convoy::sim {
+
+enum class ControllerKind { kConvoy, kBase };
+[[nodiscard]] const char* to_string(ControllerKind k);
+
+struct RunOptions {
+  ControllerKind controller = ControllerKind::kConvoy;
+  int trucks = 0;              // 0: the scenario's
+  std::uint64_t seed = 1;
+  double speed = -1.0;         // < 0: the scenario's target speed
+  bool record = false;         // keep per-truck time series (for --out)
+};
+
+struct Sample {  // one truck at one control tick (ground truth and command)
+  double t, px, py, yaw, v, steer, cmd_speed, cmd_steer, gap_lead, em1, em2;
+  int mode;
+};
+
+struct RunResult {
+  std::string scenario;
+  std::string controller;
+  int trucks = 0;
+  std::uint64_t seed = 0;
+  double target_speed = 0.0;
+  double sim_seconds = 0.0;
+  double em1_mean = 0.0;        // [m], paper's e_m1 averaged over time and trucks 2..L
+  double em2_mean = 0.0;        // [m], paper's e_m2 averaged over time and trucks 2..L
+  double desired_gap = 0.0;     // d_desired of e_m2 [m]
+  double min_gap_m = 0.0;       // smallest footprint distance between consecutive trucks
+  int collisions = 0;
+  std::vector<std::string> collision_log;
+  double settle_time_s = -1.0;  // < 0: never settled
+  double mean_speed = 0.0;      // [m/s], all trucks, whole run
+  double solve_us_p50 = 0.0;    // per truck and period, wall clock
+  double solve_us_p99 = 0.0;
+  int fallbacks = 0;            // periods a truck commanded its fallback
+  double wall_seconds = 0.0;
+  std::vector<std::vector<Sample>> series;  // [truck][tick], with RunOptions::record
+};
+
+struct SimParams {
+  control::ControllerParams controller;
+  control::BaseParams base;
+  double settle_band_m = 0.5;  // settled: every |gap - d_desired| below this, for good
+};
+
+[[nodiscard]] RunResult run(const Scenario& scenario, const SimParams& params, const RunOptions& options);
+
+}  // namespace convoy::sim

@@ -1,0 +1,76 @@
+// Scenario files: the shipped eight load; bad files are refused with file, line, key
+// and allowed values.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "convoy/sim/scenario.hpp"
+
+using convoy::sim::parse_scenario;
+using convoy::sim::ScenarioError;
+
+namespace {
+
+const std::string kGood = R"(name: t
+duration_s: 10
+trucks: 3
+target_speed: 4.0
+path: {type: line, length: 100}
+start: {gap: 5.0}
+)";
+
+std::string error_of(const std::string& text) {
+  try {
+    (void)parse_scenario(text, "my.yaml");
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Scenario, ShippedEnvironmentsLoadAndBuildPaths) {
+  int n = 0;
+  for (const auto& f : std::filesystem::directory_iterator(std::string(CONVOY_CONFIG_DIR) + "/scenarios")) {
+    const auto sc = convoy::sim::load_scenario(f.path().string());
+    auto path = std::make_unique<convoy::control::Path>();
+    convoy::sim::build_path(sc.path, *path);
+    EXPECT_GT(path->length(), 50.0) << f.path();
+    ++n;
+  }
+  EXPECT_EQ(n, 8);
+}
+
+TEST(Scenario, GoodMinimalFileParses) {
+  const auto sc = parse_scenario(kGood, "my.yaml");
+  EXPECT_EQ(sc.trucks, 3);
+  EXPECT_DOUBLE_EQ(sc.start_gap, 5.0);
+  EXPECT_TRUE(sc.path_known_to_followers);
+}
+
+TEST(Scenario, ErrorsNameFileLineKeyAndRange) {
+  std::string e = error_of(kGood + "colour: red\n");
+  EXPECT_NE(e.find("my.yaml:7: unknown key 'colour'"), std::string::npos) << e;
+  e = error_of(std::string(kGood).replace(kGood.find("trucks: 3"), 9, "trucks: 300"));
+  EXPECT_NE(e.find("my.yaml:3: key 'trucks' = 300 is out of range; allowed [1, 100]"), std::string::npos) << e;
+  e = error_of(std::string(kGood).replace(kGood.find("target_speed: 4.0"), 17, "target_speed: fast"));
+  EXPECT_NE(e.find("my.yaml:4: key 'target_speed' must be a number, got 'fast'"), std::string::npos) << e;
+  e = error_of(std::string(kGood).replace(kGood.find("duration_s: 10\n"), 15, ""));
+  EXPECT_NE(e.find("missing key 'duration_s'"), std::string::npos) << e;
+  e = error_of(std::string(kGood).replace(kGood.find("length: 100"), 11, "length: 100, wiggle: 2"));
+  EXPECT_NE(e.find("unknown key 'path.wiggle'"), std::string::npos) << e;
+  e = error_of(std::string(kGood).replace(kGood.find("type: line"), 10, "type: spiral"));
+  EXPECT_NE(e.find("allowed line, sine, figure_eight, waypoints"), std::string::npos) << e;
+  e = error_of(kGood + "ground: [{kind: lava, rect: [0, 0, 1, 1]}]\n");
+  EXPECT_NE(e.find("ground kind 'lava' is unknown"), std::string::npos) << e;
+  e = error_of(kGood + "obstacles: {walls: [[0, 0, 1]]}\n");
+  EXPECT_NE(e.find("obstacles.walls[0]"), std::string::npos) << e;
+  e = error_of(kGood + "speed_caps: [{truck: 4, max_speed: 3}]\n");
+  EXPECT_NE(e.find("speed_caps[0].truck"), std::string::npos) << e;
+  e = error_of("name: [unclosed\n");
+  EXPECT_NE(e.find("YAML syntax error"), std::string::npos) << e;
+  EXPECT_THROW((void)convoy::sim::load_scenario("/nonexistent.yaml"), ScenarioError);
+}

@@ -1,0 +1,62 @@
+// The lock-step simulator: determinism, and the convoy holding together.
+#include <gtest/gtest.h>
+
+#include "convoy/config/controller_config.hpp"
+#include "convoy/sim/report.hpp"
+#include "convoy/sim/simulator.hpp"
+
+using namespace convoy;
+
+namespace {
+
+sim::SimParams params() {
+  sim::SimParams p;
+  p.controller = config::load_controller_config(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
+  p.base.min_gap = p.controller.gains.k_min_gap;
+  p.base.headway = p.controller.gains.lambda1;
+  return p;
+}
+
+sim::Scenario scenario(const char* name, double duration) {
+  sim::Scenario s = sim::load_scenario(std::string(CONVOY_CONFIG_DIR) + "/scenarios/" + name);
+  s.duration_s = duration;
+  return s;
+}
+
+}  // namespace
+
+TEST(Simulator, SameSeedGivesByteIdenticalJson) {
+  const auto sc = scenario("infinity.yaml", 8.0);
+  sim::RunOptions o;
+  o.seed = 7;
+  const std::string a = sim::to_json(sim::run(sc, params(), o), false).dump();
+  const std::string b = sim::to_json(sim::run(sc, params(), o), false).dump();
+  EXPECT_EQ(a, b);
+  o.seed = 8;
+  const std::string c = sim::to_json(sim::run(sc, params(), o), false).dump();
+  EXPECT_NE(a, c);
+}
+
+TEST(Simulator, ConvoyHoldsItsGapOnTheInfinityLoopWithoutCollision) {
+  const auto sc = scenario("infinity.yaml", 30.0);
+  sim::RunOptions o;
+  const sim::RunResult r = sim::run(sc, params(), o);
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_EQ(r.fallbacks, 0);
+  EXPECT_LT(r.em2_mean, 0.5);
+  EXPECT_GT(r.min_gap_m, 1.0);
+  EXPECT_GT(r.mean_speed, 0.9 * sc.target_speed * (30.0 - 3.0) / 30.0);
+}
+
+TEST(Simulator, StuckLeaderStopsTheConvoyWithoutCollision) {
+  const auto sc = scenario("tunnel.yaml", 12.0);
+  sim::RunOptions o;
+  o.record = true;
+  const sim::RunResult r = sim::run(sc, params(), o);
+  EXPECT_EQ(r.collisions, 0);
+  // While the first truck is held, the others wait behind it.
+  const auto& last = r.series[2];
+  const auto at = [&](double t) { return last[static_cast<std::size_t>(t / 0.02) - 1]; };
+  EXPECT_LT(at(7.5).v, 0.3);
+  EXPECT_GT(at(11.5).v, 1.0);  // and move again once it is released
+}
