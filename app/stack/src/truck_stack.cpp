@@ -20,9 +20,7 @@ const char* to_string(Mode m) {
 
 template <int N>
 TruckStack<N>::TruckStack(const StackParams& p, const control::Path* path)
-    : params_(p), path_(std::make_unique<control::Path>()), own_path_(path == nullptr), controller_(p.controller) {
-  if (path) *path_ = *path;
-}
+    : params_(p), path_(path, p.breadcrumb_spacing_m), controller_(p.controller) {}
 
 template <int N>
 std::optional<control::NeighbourState> TruckStack<N>::fresh(const std::optional<NeighbourReport>& r,
@@ -45,13 +43,6 @@ std::optional<control::NeighbourState> TruckStack<N>::fresh(const std::optional<
 }
 
 template <int N>
-void TruckStack<N>::add_breadcrumb(const Vec2& p) {
-  if (!own_path_) return;
-  if (path_->size() > 0 && (p - path_->vertex(path_->size() - 1)).norm() < params_.breadcrumb_spacing_m) return;
-  (void)path_->append(p);
-}
-
-template <int N>
 StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
   StackOutputs out;
   const State ego(in.ego.px, in.ego.py, in.ego.yaw, in.ego.v);
@@ -63,23 +54,16 @@ StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
   ci.lead = fresh(in.lead, t);
   ci.follow = fresh(in.follow, t);
 
-  // A follower's path is where its lead has been. It starts at the follower itself so a
-  // scattered start has a path before the lead has laid one.
-  if (own_path_) {
-    if (path_->size() == 0 && control::all_finite(ego)) add_breadcrumb(ego.head<2>());
-    if (in.lead && in.lead->t_sample > last_crumb_t_ && std::isfinite(in.lead->px) && std::isfinite(in.lead->py)) {
-      add_breadcrumb({in.lead->px, in.lead->py});
-      last_crumb_t_ = in.lead->t_sample;
-    }
-  }
+  path_.update(ego.head<2>(), in.lead);
+  const control::Path& path = path_.path();
 
-  const bool is_follower = own_path_ || in.lead.has_value();
+  const bool is_follower = path_.breadcrumbs() || in.lead.has_value();
   out.mode = Mode::kConvoy;
   if (is_follower && !ci.lead) {
     out.mode = Mode::kLeadLost;  // stop on the path where we are
     ci.target_speed = 0.0;
   }
-  if (own_path_ && !path_->usable()) {
+  if (path_.breadcrumbs() && !path.usable()) {
     // No path yet (lead not heard): hold still.
     out.mode = ci.lead ? Mode::kConvoy : Mode::kLeadLost;
     out.cmd = {0.0, 0.0};
@@ -87,7 +71,7 @@ StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
     return out;
   }
 
-  const control::ControllerOutput co = controller_.solve(*path_, ci);
+  const control::ControllerOutput co = controller_.solve(path, ci);
   out.status = co.solve.status;
   out.iterations = co.solve.iterations;
   out.lead_used = ci.lead.has_value();

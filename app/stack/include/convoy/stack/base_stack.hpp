@@ -13,14 +13,12 @@ class BaseStack {
  public:
   BaseStack(const control::BaseParams& p, const StackParams& sp, const control::Path* path);
   StackOutputs step(const StackInputs& in, double t);
-  [[nodiscard]] const control::Path& path() const { return *path_; }
+  [[nodiscard]] const control::Path& path() const { return path_.path(); }
 
  private:
   control::BaseController ctl_;
   StackParams sp_;
-  std::unique_ptr<control::Path> path_;
-  bool own_path_;
-  double last_crumb_t_ = -1e300;
+  ConvoyPath path_;
 };
 
 }  // namespace convoy::stack

@@ -14,15 +14,10 @@
 #include "convoy/control/convoy_controller.hpp"
 #include "convoy/control/path.hpp"
 #include "convoy/hal/types.hpp"
+#include "convoy/stack/breadcrumbs.hpp"
+#include "convoy/stack/neighbour_report.hpp"
 
 namespace convoy::stack {
-
-// A neighbour's last report as received (the minimal neighbour state).
-struct NeighbourReport {
-  double t_sample = 0.0;  // [s], when the sender sampled its state
-  double px = 0, py = 0, yaw = 0, v = 0;  // world frame, rear axle [m, m, rad, m/s]
-  double steer = 0.0;     // [rad]
-};
 
 struct StackInputs {
   hal::Odometry ego{};
@@ -68,18 +63,15 @@ class TruckStack {
 
   StackOutputs step(const StackInputs& in, double t);
 
-  [[nodiscard]] const control::Path& path() const { return *path_; }
+  [[nodiscard]] const control::Path& path() const { return path_.path(); }
   [[nodiscard]] const control::ConvoyController<N>& controller() const { return controller_; }
 
  private:
   std::optional<control::NeighbourState> fresh(const std::optional<NeighbourReport>& r, double t) const;
-  void add_breadcrumb(const control::Vec2& p);
 
   StackParams params_;
-  std::unique_ptr<control::Path> path_;
-  bool own_path_;  // true: breadcrumbs
+  ConvoyPath path_;
   control::ConvoyController<N> controller_;
-  double last_crumb_t_ = -1e300;
   double ego_s_ = control::kNaN;
 };
 
