@@ -81,36 +81,35 @@ struct Fixture {
   }
 };
 
+// Solves the period-1 problem from `guess` (restored before every solve).
 template <int N>
-void BM_IlqrSolveWarm(benchmark::State& state) {
+void ilqr_solve_from(benchmark::State& state, bool warm) {
   Fixture<N> f(shipped().solver);
+  std::array<Control, N> guess = f.warm;
+  if (!warm) guess.fill(Control::Zero());
   SolveResult r;
   for (auto _ : state) {
-    f.solver->set_controls(f.warm);
+    f.solver->set_controls(guess);
     r = f.solver->solve();
     benchmark::DoNotOptimize(r);
   }
   state.counters["cost"] = r.cost;
   state.counters["iters"] = r.iterations;
-  state.counters["fwd"] = r.forward_passes;
-  state.counters["bwd"] = r.backward_passes;
+  if (warm) {
+    state.counters["fwd"] = r.forward_passes;
+    state.counters["bwd"] = r.backward_passes;
+  }
   if (!usable(r.status)) state.SkipWithError(to_string(r.status));
 }
 
 template <int N>
+void BM_IlqrSolveWarm(benchmark::State& state) {
+  ilqr_solve_from<N>(state, true);
+}
+
+template <int N>
 void BM_IlqrSolveCold(benchmark::State& state) {
-  Fixture<N> f(shipped().solver);
-  std::array<Control, N> zero;
-  zero.fill(Control::Zero());
-  SolveResult r;
-  for (auto _ : state) {
-    f.solver->set_controls(zero);
-    r = f.solver->solve();
-    benchmark::DoNotOptimize(r);
-  }
-  state.counters["cost"] = r.cost;
-  state.counters["iters"] = r.iterations;
-  if (!usable(r.status)) state.SkipWithError(to_string(r.status));
+  ilqr_solve_from<N>(state, false);
 }
 
 template <int N>

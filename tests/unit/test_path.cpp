@@ -102,12 +102,10 @@ TEST(Path, RejectsBadPointsAndKeepsArcLengthWhenFull) {
   for (std::size_t i = 1; i < Path::kCapacity; ++i) {
     ASSERT_EQ(p.append({static_cast<double>(i), 0}), AppendResult::kAppended);
   }
-  const Vec2 probe(5000.0, 1.0);
   EXPECT_EQ(p.append({static_cast<double>(Path::kCapacity), 0}), AppendResult::kAppendedDroppedOldest);
   EXPECT_EQ(p.size(), Path::kCapacity - Path::kCapacity / 4 + 1);
   EXPECT_DOUBLE_EQ(p.s_begin(), static_cast<double>(Path::kCapacity / 4));
   EXPECT_DOUBLE_EQ(p.s_end(), static_cast<double>(Path::kCapacity));
   // A place keeps its arc length after the oldest points are gone.
   EXPECT_NEAR(p.project({3000.5, 0.0}).s, 3000.5, 1e-9);
-  (void)probe;
 }
