@@ -48,6 +48,18 @@ TEST(Simulator, ConvoyHoldsItsGapOnTheInfinityLoopWithoutCollision) {
   EXPECT_GT(r.mean_speed, 0.9 * sc.target_speed * (30.0 - 3.0) / 30.0);
 }
 
+TEST(Simulator, ConvoyHoldsTogetherAtEightMetresPerSecondOnTheInfinityLoop) {
+  const auto sc = scenario("infinity.yaml", 40.0);
+  sim::RunOptions o;
+  o.speed = 8.0;
+  const sim::RunResult r = sim::run(sc, params(), o);
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_LT(r.em1_mean, 0.2);
+  EXPECT_LT(r.em2_mean, 0.5);
+  EXPECT_GT(r.mean_speed, 7.0);  // includes the start from standstill
+  EXPECT_GE(r.settle_time_s, 0.0);
+}
+
 TEST(Simulator, StuckLeaderStopsTheConvoyWithoutCollision) {
   const auto sc = scenario("tunnel.yaml", 12.0);
   sim::RunOptions o;
