@@ -33,7 +33,7 @@ convoy:
   projection_window: 15.0  # [m] path search window around a known arc length, allowed [1, 200]
 
 solver:
-  max_iterations: 10       # [-] hard cap per period, allowed whole numbers [1, 100]
+  max_iterations: 1        # [-] hard cap per period (1 = real-time iteration), allowed whole numbers [1, 100]
   cost_tolerance: 1.0e-4   # [-] relative cost decrease that ends a solve, allowed [1e-12, 0.1]
   step_tolerance: 1.0e-4   # [-] relative step that ends a solve, allowed [1e-12, 0.1]
   mu_init: 1.0e-6          # [-] initial regularisation, allowed [0, 1e3]

@@ -9,6 +9,7 @@ namespace convoy::control {
 
 
 double wrap_angle(double a) {
+  if (a > -std::numbers::pi && a <= std::numbers::pi) return a;  // the common case, cheap
   if (!std::isfinite(a)) return a;
   a = std::remainder(a, 2.0 * std::numbers::pi);  // in [-pi, pi]
   return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
@@ -39,12 +40,14 @@ AppendResult Path::append(const Vec2& p) {
     std::move(x_.begin() + kDrop, x_.end(), x_.begin());
     std::move(y_.begin() + kDrop, y_.end(), y_.begin());
     std::move(s_.begin() + kDrop, s_.end(), s_.begin());
+    std::move(h_.begin() + kDrop, h_.end(), h_.begin());
     size_ -= kDrop;
     result = AppendResult::kAppendedDroppedOldest;
   }
   x_[size_] = p.x();
   y_[size_] = p.y();
   s_[size_] = s_[size_ - 1] + ds;
+  h_[size_ - 1] = std::atan2(y_[size_] - y_[size_ - 1], x_[size_] - x_[size_ - 1]);
   ++size_;
   return result;
 }
@@ -56,9 +59,7 @@ std::size_t Path::segment_index(double s) const {
   return std::min(i, size_ - 2);
 }
 
-double Path::segment_heading(std::size_t i) const {
-  return std::atan2(y_[i + 1] - y_[i], x_[i + 1] - x_[i]);
-}
+double Path::segment_heading(std::size_t i) const { return h_[i]; }
 
 double Path::vertex_heading(std::size_t i) const {
   if (i == 0) return segment_heading(0);

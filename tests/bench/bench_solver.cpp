@@ -8,6 +8,7 @@
 // is handed that same warm guess. Counters: cost = final cost, iters = iterations.
 //
 //   build/default/tests/bench/bench_solver --benchmark_counters_tabular=true
+#include <algorithm>
 #include <memory>
 
 #include <benchmark/benchmark.h>
@@ -22,10 +23,15 @@ using namespace convoy::control;
 namespace {
 
 // Everything as shipped: gains, limits, period and solver options from
-// config/controller.yaml (the horizon is the benchmark's argument).
+// config/controller.yaml (the horizon is the benchmark's argument), except the iteration
+// cap: the trucks run one iteration per period (real-time iteration), the benchmark
+// solves to convergence (cap 10) so that cold starts and IPOPT compare like for like.
 const ControllerParams& shipped() {
-  static const ControllerParams p =
-      convoy::config::load_controller_config(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
+  static const ControllerParams p = [] {
+    ControllerParams c = convoy::config::load_controller_config(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
+    c.solver.max_iterations = std::max(c.solver.max_iterations, 10);
+    return c;
+  }();
   return p;
 }
 

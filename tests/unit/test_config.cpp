@@ -47,7 +47,7 @@ TEST(ControllerConfig, ShippedFileLoadsWithItsValues) {
   EXPECT_DOUBLE_EQ(p.vehicle.wheelbase_m, 0.33);
   EXPECT_DOUBLE_EQ(p.dt, 0.02);
   EXPECT_EQ(p.horizon, 40);
-  EXPECT_EQ(p.solver.max_iterations, 10);
+  EXPECT_EQ(p.solver.max_iterations, 1);
   EXPECT_DOUBLE_EQ(p.gains.q_lead(1), 4.0);
   EXPECT_DOUBLE_EQ(p.gains.r(1), 20.0);
 }
@@ -89,7 +89,7 @@ TEST(ControllerConfig, UnknownMissingWrongTypeAndUnsupported) {
   EXPECT_NE(e.find("control.horizon"), std::string::npos) << e;
   e = error_of(replaced(base, "horizon: 40", "horizon: 30"));
   EXPECT_NE(e.find("allowed 20, 40 or 80"), std::string::npos) << e;
-  e = error_of(replaced(base, "max_iterations: 10", "max_iterations: 2.5"));
+  e = error_of(replaced(base, "max_iterations: 1 ", "max_iterations: 2.5 "));
   EXPECT_NE(e.find("whole numbers"), std::string::npos) << e;
   e = error_of(replaced(base, "r: [0.1, 20.0]", "r: [0.1]"));
   EXPECT_NE(e.find("list of 2 numbers"), std::string::npos) << e;

@@ -83,7 +83,9 @@ TEST(RealtimeAlloc, CounterCatchesDeliberateAllocations) {
 
 TEST(RealtimeAlloc, WarmStartedSolveAllocatesNothing) {
   if (!AllocCounter::available()) GTEST_SKIP() << "sanitizer build replaces malloc";
-  const ControllerParams p = convoy::config::load_controller_config(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
+  ControllerParams p = convoy::config::load_controller_config(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
+  // Up to ten iterations, so line search and regularisation run inside the guard too.
+  p.solver.max_iterations = 10;
   solve_many_without_allocating<20>(p);
   solve_many_without_allocating<40>(p);
   solve_many_without_allocating<80>(p);

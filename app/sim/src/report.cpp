@@ -25,6 +25,7 @@ nlohmann::ordered_json to_json(const RunResult& r, bool timing) {
   j["settle_time_s"] = r.settle_time_s >= 0 ? nlohmann::ordered_json(r.settle_time_s) : nlohmann::ordered_json(nullptr);
   j["mean_speed"] = r.mean_speed;
   j["fallbacks"] = r.fallbacks;
+  j["iterations_mean"] = r.iterations_mean;
   j["solve_us_p50"] = timing ? nlohmann::ordered_json(r.solve_us_p50) : nlohmann::ordered_json(nullptr);
   j["solve_us_p99"] = timing ? nlohmann::ordered_json(r.solve_us_p99) : nlohmann::ordered_json(nullptr);
   j["wall_seconds"] = timing ? nlohmann::ordered_json(r.wall_seconds) : nlohmann::ordered_json(nullptr);

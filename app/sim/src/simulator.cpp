@@ -117,6 +117,7 @@ RunResult run(const Scenario& sc, const SimParams& sp, const RunOptions& opt) {
   double em1_sum = 0, em2_sum = 0, speed_sum = 0;
   long em1_n = 0, em2_n = 0, speed_n = 0;
   double last_unsettled = 0.0;
+  double iterations_sum = 0.0;
 
   auto dist = [&](int a, int b) {
     const auto &x = world.truth(a), &y = world.truth(b);
@@ -140,6 +141,7 @@ RunResult run(const Scenario& sc, const SimParams& sp, const RunOptions& opt) {
       const auto t1 = std::chrono::steady_clock::now();
       solve_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       r.fallbacks += out.mode == stack::Mode::kFallback;
+      iterations_sum += out.iterations;
       hal::ActuatorCommand cmd = out.cmd;
       if (i == 0 && t < sc.leader_hold_s) cmd.speed = 0.0;  // held in place (stuck)
       world.command(i, cmd);
@@ -199,6 +201,7 @@ RunResult run(const Scenario& sc, const SimParams& sp, const RunOptions& opt) {
   }
   r.settle_time_s = (L < 2 || last_unsettled < r.sim_seconds - 1e-9) ? last_unsettled : -1.0;
   r.mean_speed = speed_n ? speed_sum / static_cast<double>(speed_n) : 0.0;
+  r.iterations_mean = solve_us.empty() ? 0.0 : iterations_sum / static_cast<double>(solve_us.size());
   r.solve_us_p50 = percentile(solve_us, 0.50);
   r.solve_us_p99 = percentile(solve_us, 0.99);
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

@@ -153,22 +153,32 @@ void World::detect_collisions() {
   const int n = trucks();
   for (int i = 0; i < n; ++i) {
     const Box bi = footprint(i);
+    const double ri = std::hypot(bi.half_length, bi.half_width);  // bounding circle
     std::vector<bool>& touch = touching_[i];
-    auto edge = [&](std::size_t slot, bool now, const std::string& with) {
-      if (now && !touch[slot]) collisions_.push_back({t_, i + 1, with});
+    // The name is built only when a contact starts.
+    auto edge = [&](std::size_t slot, bool now, const char* kind, std::size_t index) {
+      if (now && !touch[slot]) collisions_.push_back({t_, i + 1, std::string(kind) + " " + std::to_string(index + 1)});
       touch[slot] = now;
     };
     for (int j = i + 1; j < n; ++j) {
       const Box bj = footprint(j);
+      const double centres = (bi.c - bj.c).norm();
+      const double rj = std::hypot(bj.half_length, bj.half_width);
+      // Far apart: the box distance is needed only for the consecutive pair's min gap.
+      if (centres > ri + rj && j != i + 1) {
+        touch[static_cast<std::size_t>(j)] = false;
+        continue;
+      }
       const double d = distance(bi, bj);
       if (j == i + 1) min_gap_ = std::min(min_gap_, d);
-      edge(static_cast<std::size_t>(j), d <= 0.0, "truck " + std::to_string(j + 1));
+      edge(static_cast<std::size_t>(j), d <= 0.0, "truck", static_cast<std::size_t>(j));
     }
     for (std::size_t w = 0; w < params_.walls.size(); ++w) {
-      edge(n + w, intersects(bi, params_.walls[w]), "wall " + std::to_string(w + 1));
+      edge(n + w, intersects(bi, params_.walls[w]), "wall", w);
     }
     for (std::size_t c = 0; c < params_.columns.size(); ++c) {
-      edge(n + params_.walls.size() + c, intersects(bi, params_.columns[c]), "column " + std::to_string(c + 1));
+      const bool near = (bi.c - params_.columns[c].c).norm() <= ri + params_.columns[c].r;
+      edge(n + params_.walls.size() + c, near && intersects(bi, params_.columns[c]), "column", c);
     }
   }
 }

@@ -93,6 +93,18 @@ class BoxQp {
                     const Vector& x0, BoxQpResult<NU>& r) {
     r.ok = false;
     r.iterations = 0;
+    // Fast path: the unconstrained minimiser lies inside the box (the usual case away
+    // from the limits). It is then the solution, with nothing clamped.
+    if (r.free_factor.compute(H)) {
+      Vector xu = -g;
+      r.free_factor.solve_in_place(xu);
+      if ((xu.array() >= lower.array()).all() && (xu.array() <= upper.array()).all()) {
+        r.x = xu;
+        r.clamped.setConstant(false);
+        r.ok = true;
+        return;
+      }
+    }
     Vector x = x0.cwiseMax(lower).cwiseMin(upper);
     double value = 0.5 * x.dot(H * x) + g.dot(x);
     Mask old_clamped = Mask::Constant(false);

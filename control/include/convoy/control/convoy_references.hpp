@@ -8,6 +8,7 @@
 //    current state, holding its current speed (accel 0) and steering;
 //  * d_ref = lambda1 v_t + lambda2 (v_rear - v_front) + K for each pair, not below K;
 //  * w_{i,j} from the current Euclidean distance, multiplying Q_lead and Q_follow.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <optional>
@@ -125,9 +126,12 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
     double s_hint = std::isfinite(n.s_hint) ? n.s_hint : ego_proj.s - sign * d_ref;
     double yaw_ref = in.ego(kYaw);
     pred[0] = n.x;
+    // Consecutive predicted points are |v| dt apart, so after the first projection a
+    // window of a few steps' travel is enough (and keeps the cost O(N), not O(N window)).
+    const double chained_win = std::min(win, 1.0 + 3.0 * std::abs(n.x(kV)) * dt);
     for (int k = 0; k <= N; ++k) {
       if (k > 0) pred[k] = model.step(pred[k - 1], hold);
-      const PathProjection pp = path.project(pred[k].template head<2>(), s_hint, win);
+      const PathProjection pp = path.project(pred[k].template head<2>(), s_hint, k == 0 ? win : chained_win);
       pred_s[k] = pp.valid ? pp.s : s_hint;
       s_hint = pred_s[k];
       ref[k] = detail::path_state(path, pred_s[k] + sign * d_ref, pred[k](kV), yaw_ref);

@@ -79,6 +79,7 @@ class Path {
   std::array<double, kCapacity> x_{};
   std::array<double, kCapacity> y_{};
   std::array<double, kCapacity> s_{};
+  std::array<double, kCapacity> h_{};  // heading of segment i (i, i+1), set on append
   std::size_t size_ = 0;
   double s0_ = 0.0;
 };

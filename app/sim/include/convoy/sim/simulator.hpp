@@ -46,6 +46,7 @@ struct RunResult {
   double solve_us_p50 = 0.0;    // per truck and period, wall clock
   double solve_us_p99 = 0.0;
   int fallbacks = 0;            // periods a truck commanded its fallback
+  double iterations_mean = 0.0; // solver iterations per truck and period
   double wall_seconds = 0.0;
   std::vector<std::vector<Sample>> series;  // [truck][tick], with RunOptions::record
 };
