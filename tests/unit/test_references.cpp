@@ -85,6 +85,29 @@ TEST(ConvoyReferences, LeadAndFollowReferencesAreDrefAlongTheCurvedPath) {
   }
 }
 
+TEST(ConvoyReferences, TrackingReferenceWaitsBehindAStoppedLead) {
+  auto path = circle_path();
+  ConvoyGains g;
+  const BicycleModel model(VehicleParams{}, 0.05);
+  ConvoyInputs in;
+  in.target_speed = 5.0;
+  in.ego = on_circle(*path, 30.0, 0.0, 0.33).x;
+  in.lead = on_circle(*path, 34.0, 0.0, 0.33);  // stopped 4 m ahead
+  auto refs = std::make_unique<ConvoyReferences<N>>();
+  ASSERT_EQ(build_references(*path, in, g, model, *refs), ReferenceStatus::kOk);
+  const double hold = 34.0 - refs->d_ref_lead;
+  for (int k = 0; k <= N; ++k) {
+    const double s = path->project(refs->traj[k].head<2>()).s;
+    EXPECT_LE(s, hold + 1e-6) << k;
+    if (30.0 + 5.0 * 0.05 * k > hold) {
+      EXPECT_NEAR(s, hold, 1e-6) << k;
+      EXPECT_NEAR(refs->traj[k](kV), 0.0, 1e-9) << k;  // the lead's speed
+    } else {
+      EXPECT_NEAR(refs->traj[k](kV), 5.0, 1e-12) << k;
+    }
+  }
+}
+
 TEST(ConvoyReferences, MissingNeighboursDropTheirTerms) {
   auto path = circle_path();
   ConvoyGains g;

@@ -1,7 +1,8 @@
 #pragma once
 // References of the convoy cost (paper section 4.2):
 //  * x_traj: the truck's own path-tracking reference, from its projection on the path
-//    forward at the target speed, heading of the path, speed v_t;
+//    forward at the target speed, heading of the path, speed v_t; for a truck with a
+//    lead, never beyond the lead reference (then at the lead's predicted speed);
 //  * x_ref(i-1,i): predicted lead positions moved d_ref back along the path;
 //  * x_ref(i,i+1): predicted follower positions moved d_ref forward along the path;
 //  * neighbour predictions: open-loop rollouts of the same model from the neighbour's
@@ -149,6 +150,18 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
   } else {
     out.d_ref_lead = 0.0;
     out.w_lead = 0.0;
+  }
+  // A follower's own tracking reference never runs past the lead reference: behind a
+  // slow or stuck truck it is held d_ref back and carries that truck's predicted speed,
+  // instead of pulling through it at v_t.
+  if (out.has_lead) {
+    for (int k = 0; k <= N; ++k) {
+      const double s_lead_ref = out.lead_pred_s[k] - out.d_ref_lead;
+      if (ego_proj.s + in.target_speed * dt * k > s_lead_ref) {
+        const double yaw_near = out.traj[k](kYaw);
+        out.traj[k] = detail::path_state(path, std::max(s_lead_ref, ego_proj.s), std::min(in.target_speed, out.lead_pred[k](kV)), yaw_near);
+      }
+    }
   }
   if (out.has_follow) {
     out.d_ref_follow = desired_gap(g, in.target_speed, in.follow->x(kV), in.ego(kV));
