@@ -51,6 +51,18 @@ TEST(Scenario, GoodMinimalFileParses) {
   EXPECT_TRUE(sc.path_known_to_followers);
 }
 
+TEST(Scenario, SpeedProfileIsLinearInTimeAndHeldAtItsEnds) {
+  const auto sc = parse_scenario(kGood + "speed_profile: [[2, 1.0], [4, 5.0], [10, 5.0], [12, 0.0]]\n", "my.yaml");
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(sc, 0.0), 1.0);
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(sc, 3.0), 3.0);
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(sc, 7.0), 5.0);
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(sc, 11.0), 2.5);
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(sc, 30.0), 0.0);
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(parse_scenario(kGood, "my.yaml"), 3.0), 4.0);
+  EXPECT_NE(error_of(kGood + "speed_profile: [[2, 1.0], [1, 5.0]]\n").find("times must increase"), std::string::npos);
+  EXPECT_NE(error_of(kGood + "speed_profile: [[2, 11.0]]\n").find("allowed [0, 10] m/s"), std::string::npos);
+}
+
 TEST(Scenario, ErrorsNameFileLineKeyAndRange) {
   std::string e = error_of(kGood + "colour: red\n");
   EXPECT_NE(e.find("my.yaml:7: unknown key 'colour'"), std::string::npos) << e;

@@ -183,7 +183,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   if (!root.IsMap()) throw ScenarioError(source + ": a scenario must be a map (see README, 'Scenario files')");
   const MapReader r(root, source, "");
   r.allow_only({"name", "description", "duration_s", "trucks", "target_speed", "path", "path_known_to_followers",
-                "start", "leader_hold_s", "speed_caps", "obstacles", "ground", "link"});
+                "start", "leader_hold_s", "speed_caps", "obstacles", "ground", "link", "speed_profile"});
   Scenario s;
   s.file = source;
   s.name = r.text("name");
@@ -192,6 +192,13 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   s.trucks = r.integer("trucks", 1, 100);
   s.target_speed = r.number("target_speed", 0, 10, "m/s");
   s.path = parse_path(MapReader(r.get("path"), source, "path"));
+  for (const auto& pt : r.tuples("speed_profile", 2, 0, 3600, "a list of [t_s, v_mps] points")) {
+    if (pt[1] > 10.0) r.fail(r.get("speed_profile"), "key 'speed_profile': speeds are allowed [0, 10] m/s");
+    if (!s.speed_profile.empty() && pt[0] <= s.speed_profile.back().first) {
+      r.fail(r.get("speed_profile"), "key 'speed_profile': times must increase");
+    }
+    s.speed_profile.emplace_back(pt[0], pt[1]);
+  }
   s.path_known_to_followers = r.boolean_or("path_known_to_followers", true);
   s.leader_hold_s = r.number_or("leader_hold_s", 0.0, 0, 3600, "s");
   if (r.has("start")) {
@@ -241,6 +248,19 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     s.link.drop = l.number_or("drop", s.link.drop, 0, 0.9, "");
   }
   return s;
+}
+
+double target_speed_at(const Scenario& s, double t) {
+  const auto& p = s.speed_profile;
+  if (p.empty()) return s.target_speed;
+  if (t <= p.front().first) return p.front().second;
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    if (t <= p[i].first) {
+      const double a = (t - p[i - 1].first) / (p[i].first - p[i - 1].first);
+      return p[i - 1].second + a * (p[i].second - p[i - 1].second);
+    }
+  }
+  return p.back().second;
 }
 
 Scenario load_scenario(const std::string& file) {

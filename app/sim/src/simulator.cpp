@@ -126,6 +126,8 @@ RunResult run(const Scenario& sc, const SimParams& sp, const RunOptions& opt) {
 
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt;
+    const double v_now = opt.speed >= 0.0 ? v_t : target_speed_at(sc, t);
+    const double d_desired = sp.controller.gains.k_min_gap + sp.controller.gains.lambda1 * v_now;
     for (int i = 0; i < L; ++i) {
       stack::StackInputs in;
       in.ego = world.odometry(i);
@@ -135,7 +137,7 @@ RunResult run(const Scenario& sc, const SimParams& sp, const RunOptions& opt) {
       if (i + 1 < L) {
         if (auto m = world.latest(i, i + 1)) in.follow = report(*m);
       }
-      in.target_speed = v_t;
+      in.target_speed = v_now;
       const auto t0 = std::chrono::steady_clock::now();
       const stack::StackOutputs out = stacks[i]->step(in, t);
       const auto t1 = std::chrono::steady_clock::now();
@@ -164,7 +166,7 @@ RunResult run(const Scenario& sc, const SimParams& sp, const RunOptions& opt) {
     double worst_gap_err = 0.0;
     for (int i = 1; i < L; ++i) {
       const double gap = dist(i - 1, i);
-      const double e2 = std::abs(gap - r.desired_gap);
+      const double e2 = std::abs(gap - d_desired);
       em2_sum += e2;
       ++em2_n;
       worst_gap_err = std::max(worst_gap_err, e2);

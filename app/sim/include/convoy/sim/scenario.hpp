@@ -3,6 +3,7 @@
 // or any environment a user writes in the same format (README, "Scenario files").
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "convoy/control/path.hpp"
@@ -41,6 +42,9 @@ struct Scenario {
   double duration_s = 60.0;
   int trucks = 3;
   double target_speed = 5.0;        // [m/s]
+  // Optional (t [s], v [m/s]) points, linear in between, held before the first and after
+  // the last: the convoy's target speed over time. Empty: target_speed throughout.
+  std::vector<std::pair<double, double>> speed_profile;
   PathSpec path;
   bool path_known_to_followers = true;
   double start_gap = 6.0;           // along the path between consecutive trucks [m]
@@ -53,6 +57,9 @@ struct Scenario {
   std::vector<hal::mock::GroundZone> ground;
   hal::mock::LinkParams link;
 };
+
+// The target speed at time t (the profile if there is one, else target_speed).
+[[nodiscard]] double target_speed_at(const Scenario& s, double t);
 
 // Reads and validates a scenario. Errors name the file, the line, the key and the
 // allowed values.
