@@ -1,7 +1,7 @@
 # app: executables and, later, the runtime (task table, lock-free channels, profiler,
 # mode state machine, the per-truck stack).
 # The per-truck stack: one step function shared by the simulator and convoyd.
-add_library(convoy_stack stack/src/truck_stack.cpp stack/src/base_stack.cpp)
+add_library(convoy_stack stack/src/truck_stack.cpp stack/src/base_stack.cpp stack/src/any_stack.cpp)
 add_library(convoy::stack ALIAS convoy_stack)
 target_include_directories(convoy_stack PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/stack/include)
 target_link_libraries(convoy_stack PUBLIC convoy::control convoy::hal PRIVATE convoy_warnings)
@@ -18,3 +18,19 @@ target_link_libraries(convoy_sim PUBLIC convoy::stack convoy::hal_mock nlohmann_
 
 add_executable(convoy-sim convoy_sim.cpp)
 target_link_libraries(convoy-sim PRIVATE convoy::sim convoy::config CLI11::CLI11 convoy_warnings)
+
+# The runtime: static task table, real-time set-up, lock-free channels, timing
+# histograms, mode machine and stall guard. Boost.Lockfree is header-only.
+find_package(Boost 1.74 REQUIRED)
+add_library(convoy_runtime runtime/src/realtime.cpp runtime/src/histogram.cpp runtime/src/mode_machine.cpp
+            runtime/src/profile_report.cpp)
+add_library(convoy::runtime ALIAS convoy_runtime)
+target_include_directories(convoy_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
+target_link_libraries(convoy_runtime PUBLIC convoy::hal Boost::headers nlohmann_json::nlohmann_json
+                      PRIVATE convoy_warnings)
+
+# Process-wide allocation counting (interposes malloc/new); linked into convoyd and the
+# tests that prove the real-time path allocates nothing.
+add_library(convoy_alloc_hook STATIC runtime/src/alloc_hook.cpp)
+target_include_directories(convoy_alloc_hook PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
+target_link_libraries(convoy_alloc_hook PRIVATE convoy_warnings)

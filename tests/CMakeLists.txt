@@ -8,7 +8,7 @@ include(GoogleTest)
 
 add_library(convoy_alloc_counter STATIC support/alloc_counter.cpp)
 target_include_directories(convoy_alloc_counter PUBLIC support)
-target_link_libraries(convoy_alloc_counter PRIVATE convoy_warnings)
+target_link_libraries(convoy_alloc_counter PUBLIC convoy_alloc_hook PRIVATE convoy_warnings)
 
 add_library(convoy_ipopt_ocp STATIC support/ipopt_ocp.cpp)
 target_include_directories(convoy_ipopt_ocp PUBLIC support)

@@ -2,17 +2,16 @@
 
 #include <cmath>
 #include <fstream>
-#include <set>
 #include <sstream>
 
 #include <yaml-cpp/yaml.h>
+
+#include "schema_reader.hpp"
 
 namespace convoy::config {
 namespace {
 
 using control::ControllerParams;
-
-constexpr int kMaxParamSize = 4;
 
 const ParamSpec kSchema[] = {
     {"vehicle.wheelbase_m", 1, false, 0.1, 2.0, "m", "distance rear axle to front axle",
@@ -81,74 +80,11 @@ const ParamSpec kSchema[] = {
      [](ControllerParams& p, const double* v) { p.solver.line_search_steps = static_cast<int>(v[0]); }},
 };
 
-std::string where(const std::string& source, const YAML::Mark& m) {
-  std::ostringstream os;
-  os << source;
-  if (m.line >= 0) os << ":" << (m.line + 1);
-  return os.str();
-}
-
-std::string range_text(const ParamSpec& s) {
-  std::ostringstream os;
-  os << "allowed " << (s.integer ? "whole numbers in " : "") << "[" << s.min << ", " << s.max << "]";
-  if (s.unit && *s.unit) os << " " << s.unit;
-  return os.str();
-}
-
-[[noreturn]] void fail(const std::string& at, const std::string& msg) {
-  throw ConfigError(at + ": " + msg);
-}
-
-void collect_keys(const YAML::Node& node, const std::string& prefix, const std::string& source,
-                  const std::set<std::string>& known, const std::set<std::string>& sections) {
-  for (const auto& kv : node) {
-    const std::string name = kv.first.as<std::string>();
-    const std::string key = prefix.empty() ? name : prefix + "." + name;
-    if (known.count(key)) continue;
-    if (sections.count(key)) {
-      if (!kv.second.IsMap()) fail(where(source, kv.second.Mark()), "key '" + key + "' must be a map");
-      collect_keys(kv.second, key, source, known, sections);
-      continue;
-    }
-    fail(where(source, kv.first.Mark()), "unknown key '" + key + "'");
-  }
-}
-
-YAML::Node lookup(const YAML::Node& root, const std::string& dotted) {
-  // Node::operator= assigns through to the tree in yaml-cpp; reset() rebinds.
-  YAML::Node n;
-  n.reset(root);
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t dot = dotted.find('.', start);
-    const std::string part = dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (!n.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-    const YAML::Node next = n[part];
-    if (!next) return YAML::Node(YAML::NodeType::Undefined);
-    n.reset(next);
-    if (dot == std::string::npos) return n;
-    start = dot + 1;
-  }
-}
-
-double read_number(const YAML::Node& n, const std::string& key, const std::string& source,
-                   const ParamSpec& s) {
-  if (!n.IsScalar()) fail(where(source, n.Mark()), "key '" + key + "' must be a number; " + range_text(s));
-  double v = 0.0;
-  try {
-    v = n.as<double>();
-  } catch (const YAML::Exception&) {
-    fail(where(source, n.Mark()), "key '" + key + "' must be a number, got '" + n.Scalar() + "'; " + range_text(s));
-  }
-  if (!std::isfinite(v) || v < s.min || v > s.max || (s.integer && v != std::floor(v))) {
-    std::ostringstream os;
-    os << "key '" << key << "' = " << n.Scalar() << " is out of range; " << range_text(s);
-    fail(where(source, n.Mark()), os.str());
-  }
-  return v;
-}
-
 }  // namespace
+
+using detail::fail;
+using detail::lookup;
+using detail::where;
 
 std::span<const ParamSpec> controller_schema() { return kSchema; }
 
@@ -161,36 +97,8 @@ control::ControllerParams parse_controller_config(const std::string& text, const
   }
   if (!root.IsMap()) fail(source, "expected a map of sections (vehicle, control, cost, convoy, solver)");
 
-  std::set<std::string> known, sections;
-  for (const auto& s : kSchema) {
-    known.insert(s.key);
-    std::string k = s.key;
-    for (std::size_t dot = k.rfind('.'); dot != std::string::npos; dot = k.rfind('.')) {
-      k = k.substr(0, dot);
-      sections.insert(k);
-    }
-  }
-  collect_keys(root, "", source, known, sections);
-
   control::ControllerParams p;
-  for (const auto& s : kSchema) {
-    const YAML::Node n = lookup(root, s.key);
-    if (!n.IsDefined() || n.IsNull()) fail(source, std::string("missing key '") + s.key + "'; " + range_text(s));
-    double dst[kMaxParamSize] = {};
-    if (s.size == 1) {
-      dst[0] = read_number(n, s.key, source, s);
-    } else {
-      if (!n.IsSequence() || static_cast<int>(n.size()) != s.size) {
-        fail(where(source, n.Mark()), std::string("key '") + s.key + "' must be a list of " +
-                                          std::to_string(s.size) + " numbers (" + s.unit + ")");
-      }
-      for (int i = 0; i < s.size; ++i) {
-        dst[i] = read_number(n[static_cast<std::size_t>(i)], std::string(s.key) + "[" + std::to_string(i) + "]",
-                             source, s);
-      }
-    }
-    s.assign(p, dst);
-  }
+  read_schema<control::ControllerParams>(root, std::span<const ParamSpec>(kSchema), source, p);
 
   bool horizon_ok = false;
   for (int h : kSupportedHorizons) horizon_ok = horizon_ok || h == p.horizon;

@@ -1,11 +1,9 @@
 #pragma once
 // Counts heap allocations made by the calling thread between start() and stop().
 //
-// The counter interposes malloc, calloc, realloc, aligned allocations and every form of
-// operator new for the whole test executable (glibc: the originals are reached through
-// __libc_malloc and friends). Eigen's aligned allocator calls malloc directly, so both
-// families must be covered. Sanitizer builds replace malloc themselves; there the
-// interposition is compiled out and available() returns false so tests can skip.
+// The counting itself is the process-wide hook of app/runtime (alloc_hook.hpp), the
+// same one convoyd uses on itself; this is the per-thread view tests need. Sanitizer
+// builds replace malloc themselves; there available() returns false so tests can skip.
 #include <cstdint>
 
 namespace convoy::testing {

@@ -7,8 +7,7 @@
 #include <random>
 
 #include "convoy/hal/mock/world.hpp"
-#include "convoy/stack/base_stack.hpp"
-#include "convoy/stack/truck_stack.hpp"
+#include "convoy/stack/any_stack.hpp"
 
 namespace convoy::sim {
 
@@ -24,31 +23,10 @@ double percentile(std::vector<double> v, double q) {
   return v[static_cast<std::size_t>(std::lround(q * static_cast<double>(v.size() - 1)))];
 }
 
-// One stack of either kind behind one call.
-struct AnyStack {
-  virtual ~AnyStack() = default;
-  virtual stack::StackOutputs step(const stack::StackInputs& in, double t) = 0;
-};
-template <int N>
-struct ConvoyStack final : AnyStack {
-  stack::TruckStack<N> s;
-  ConvoyStack(const stack::StackParams& p, const control::Path* path) : s(p, path) {}
-  stack::StackOutputs step(const stack::StackInputs& in, double t) override { return s.step(in, t); }
-};
-struct BaseAny final : AnyStack {
-  stack::BaseStack s;
-  BaseAny(const control::BaseParams& b, const stack::StackParams& p, const control::Path* path) : s(b, p, path) {}
-  stack::StackOutputs step(const stack::StackInputs& in, double t) override { return s.step(in, t); }
-};
-
-std::unique_ptr<AnyStack> make_stack(const SimParams& sp, const stack::StackParams& p, ControllerKind kind,
-                                     const control::Path* path) {
-  if (kind == ControllerKind::kBase) return std::make_unique<BaseAny>(sp.base, p, path);
-  switch (p.controller.horizon) {
-    case 20: return std::make_unique<ConvoyStack<20>>(p, path);
-    case 80: return std::make_unique<ConvoyStack<80>>(p, path);
-    default: return std::make_unique<ConvoyStack<40>>(p, path);
-  }
+std::unique_ptr<stack::AnyStack> make_stack(const SimParams& sp, const stack::StackParams& p, ControllerKind kind,
+                                            const control::Path* path) {
+  if (kind == ControllerKind::kBase) return stack::make_base_stack(sp.base, p, path);
+  return stack::make_convoy_stack(p, path);
 }
 
 stack::NeighbourReport report(const hal::mock::NeighbourMsg& m) {
@@ -56,6 +34,23 @@ stack::NeighbourReport report(const hal::mock::NeighbourMsg& m) {
 }
 
 }  // namespace
+
+std::vector<hal::mock::TruckTruth> start_poses(const Scenario& sc, const control::Path& mission, int L,
+                                              std::uint64_t seed) {
+  // The first truck at start_s + (L-1) gap, the others one gap behind each other,
+  // scattered along and across the path by up to start_scatter.
+  std::mt19937_64 start_rng(seed * 0x9E3779B97F4A7C15ull + 17);
+  std::uniform_real_distribution<double> scatter(-1.0, 1.0);
+  std::vector<hal::mock::TruckTruth> init(static_cast<std::size_t>(L));
+  for (int i = 0; i < L; ++i) {
+    const double s = sc.start_s + (L - 1 - i) * sc.start_gap + (i > 0 ? sc.start_scatter * scatter(start_rng) : 0.0);
+    const double lat = i > 0 ? 0.5 * sc.start_scatter * scatter(start_rng) : 0.0;
+    const control::Vec2 p = mission.point_at(s);
+    const double h = mission.heading_at(s);
+    init[i] = {p.x() - lat * std::sin(h), p.y() + lat * std::cos(h), h, 0.0, 0.0};
+  }
+  return init;
+}
 
 RunResult run(const Scenario& sc, const SimParams& sp, const RunOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
@@ -66,18 +61,9 @@ RunResult run(const Scenario& sc, const SimParams& sp, const RunOptions& opt) {
   auto mission = std::make_unique<control::Path>();
   build_path(sc.path, *mission);
 
-  // Start: the first truck at start_s + (L-1) gap, the others one gap behind each other,
-  // scattered along and across the path by up to start_scatter.
-  std::mt19937_64 start_rng(opt.seed * 0x9E3779B97F4A7C15ull + 17);
-  std::uniform_real_distribution<double> scatter(-1.0, 1.0);
-  std::vector<hal::mock::TruckTruth> init(static_cast<std::size_t>(L));
+  std::vector<hal::mock::TruckTruth> init = start_poses(sc, *mission, L, opt.seed);
   std::vector<hal::mock::TruckParams> tp(static_cast<std::size_t>(L));
   for (int i = 0; i < L; ++i) {
-    const double s = sc.start_s + (L - 1 - i) * sc.start_gap + (i > 0 ? sc.start_scatter * scatter(start_rng) : 0.0);
-    const double lat = i > 0 ? 0.5 * sc.start_scatter * scatter(start_rng) : 0.0;
-    const control::Vec2 p = mission->point_at(s);
-    const double h = mission->heading_at(s);
-    init[i] = {p.x() - lat * std::sin(h), p.y() + lat * std::cos(h), h, 0.0, 0.0};
     tp[i].wheelbase = sp.controller.vehicle.wheelbase_m;
     tp[i].steer_max = sp.controller.vehicle.steer_max;
   }
@@ -94,7 +80,7 @@ RunResult run(const Scenario& sc, const SimParams& sp, const RunOptions& opt) {
 
   stack::StackParams stp;
   stp.controller = sp.controller;
-  std::vector<std::unique_ptr<AnyStack>> stacks;
+  std::vector<std::unique_ptr<stack::AnyStack>> stacks;
   for (int i = 0; i < L; ++i) {
     const bool knows_path = i == 0 || sc.path_known_to_followers;
     stacks.push_back(make_stack(sp, stp, opt.controller, knows_path ? mission.get() : nullptr));

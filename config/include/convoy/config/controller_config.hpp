@@ -18,7 +18,9 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-struct ParamSpec {
+// One parameter, declared once: key, shape, range, unit, meaning and where it goes.
+template <class T>
+struct BasicParamSpec {
   const char* key;    // dotted YAML path, e.g. "vehicle.wheelbase_m"
   int size;           // 1 for a scalar, else the length of a sequence
   bool integer;       // must be a whole number
@@ -26,8 +28,9 @@ struct ParamSpec {
   double max;
   const char* unit;
   const char* meaning;
-  void (*assign)(control::ControllerParams&, const double* values);  // size values
+  void (*assign)(T&, const double* values);  // size values
 };
+using ParamSpec = BasicParamSpec<control::ControllerParams>;
 
 // The schema, in file order.
 [[nodiscard]] std::span<const ParamSpec> controller_schema();

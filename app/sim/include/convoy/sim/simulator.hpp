@@ -57,6 +57,11 @@ struct SimParams {
   double settle_band_m = 0.5;  // settled: every |gap - d_desired| below this, for good
 };
 
+// Where the L trucks of a scenario start (ground truth), the same for the simulator and
+// for each convoyd process with the mock HAL. Deterministic in the seed.
+[[nodiscard]] std::vector<hal::mock::TruckTruth> start_poses(const Scenario& sc, const control::Path& mission,
+                                                             int trucks, std::uint64_t seed);
+
 [[nodiscard]] RunResult run(const Scenario& scenario, const SimParams& params, const RunOptions& options);
 
 }  // namespace convoy::sim

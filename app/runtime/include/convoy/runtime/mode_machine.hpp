@@ -1,0 +1,80 @@
+#pragma once
+// The truck's operating mode as an explicit state machine. Pure logic: time and every
+// condition come in through ModeInputs, so tests drive it with injected time and the
+// control task calls the same update() once per period.
+//
+//   INIT ──ego fresh──► WAIT_NEIGHBOURS ──expected neighbours fresh──► CONVOY
+//                                 ▲                                    │  ▲
+//                               reset                neighbour lost or │  │ all back,
+//                                 │                    stack fallback  ▼  │ stack ok
+//   SAFE_STOP (latched) ◄── guard trip, stop request, ego stale,     DEGRADED
+//                           repeated solver failures (from any mode but FAULT)
+//   FAULT (latched for good) ◄── HAL fault, or no odometry within the init timeout
+#include <cstdint>
+
+namespace convoy::runtime {
+
+enum class RunMode : std::uint8_t { kInit, kWaitNeighbours, kConvoy, kDegraded, kSafeStop, kFault };
+[[nodiscard]] const char* to_string(RunMode m);
+
+enum class ModeReason : std::uint8_t {
+  kNone,
+  kEgoUp,           // odometry arrived
+  kNeighboursUp,    // every expected neighbour is fresh
+  kLeadLost,
+  kFollowerLost,
+  kStackFallback,   // the stack fell back this period (invalid input, failed solve)
+  kRecovered,       // neighbours back and the stack solving again
+  kEgoStale,        // odometry older than the timeout
+  kSolverFailures,  // too many fallback periods in a row
+  kStallGuard,      // the stall guard tripped
+  kStopRequest,     // an operator or the process asked to stop
+  kHalFault,
+  kInitTimeout,     // no odometry within the init timeout
+  kReset,           // explicit reset out of SAFE_STOP
+};
+[[nodiscard]] const char* to_string(ModeReason r);
+
+struct ModeInputs {
+  double t = 0.0;             // [s], monotonic
+  bool ego_fresh = false;     // odometry newer than the ego timeout
+  bool hal_fault = false;     // a device reports a fault
+  bool lead_expected = false;    // this truck has a truck i-1
+  bool lead_fresh = false;
+  bool follow_expected = false;  // this truck has a truck i+1
+  bool follow_fresh = false;
+  bool stack_fallback = false;   // the last stack step fell back
+  bool guard_tripped = false;
+  bool stop_request = false;
+  bool reset_request = false;
+};
+
+struct ModeParams {
+  double init_timeout_s = 5.0;   // INIT without odometry this long is a FAULT
+  int fallbacks_to_stop = 25;    // consecutive fallback periods that latch SAFE_STOP
+};
+
+class ModeMachine {
+ public:
+  explicit ModeMachine(const ModeParams& p) : params_(p) {}
+
+  // One evaluation; returns the mode now in effect.
+  RunMode update(const ModeInputs& in);
+
+  [[nodiscard]] RunMode mode() const { return mode_; }
+  [[nodiscard]] ModeReason reason() const { return reason_; }  // of the last transition
+  [[nodiscard]] double since() const { return since_; }        // time of the last transition [s]
+  [[nodiscard]] std::uint32_t transitions() const { return transitions_; }
+
+ private:
+  void go(RunMode m, ModeReason r, double t);
+
+  ModeParams params_;
+  RunMode mode_ = RunMode::kInit;
+  ModeReason reason_ = ModeReason::kNone;
+  double since_ = -1.0;  // set by the first update
+  int fallbacks_in_a_row_ = 0;
+  std::uint32_t transitions_ = 0;
+};
+
+}  // namespace convoy::runtime

@@ -1,0 +1,56 @@
+#pragma once
+// The static schedule of convoyd: every thread the process runs after init, with its
+// period, priority, CPU and time budget, fixed at compile time (ArduPilot's SCHED_TASK
+// table, PX4's work-queue table). Threads are created once, in init, from this table.
+#include <array>
+#include <cstdint>
+#include <string_view>
+
+namespace convoy::runtime {
+
+enum class TaskId : std::uint8_t { kGuard, kHalIo, kControl, kTelemetry };
+inline constexpr std::size_t kTaskCount = 4;
+
+struct TaskSpec {
+  TaskId id;
+  std::string_view name;
+  // Release period [ns]. 0 = the period comes from configuration at init (the control
+  // rate is a controller parameter, control.period_s).
+  std::int64_t period_ns;
+  int priority;   // SCHED_FIFO priority 1..99; 0 = SCHED_OTHER (not real-time)
+  int cpu;        // CPU to pin to; -1 = not pinned
+  std::int64_t budget_ns;  // run time above this counts as an overrun; 0 = period
+  std::string_view does;
+};
+
+// Priorities follow rate-monotonic order with one exception on purpose: the stall guard
+// is above everything so that a control task spinning at its priority cannot starve the
+// thing that stops the truck. The HAL I/O task sits above control because it is short
+// and its period is shorter. CPU 1 runs the real-time tasks; CPU 0 keeps the kernel's
+// housekeeping, the DDS threads (comms) and the telemetry writer.
+inline constexpr std::array<TaskSpec, kTaskCount> kTaskTable{{
+    {TaskId::kGuard, "guard", 5'000'000, 90, 1, 200'000,
+     "stall guard: checks the control task's heartbeat and latches a controlled stop"},
+    {TaskId::kHalIo, "hal_io", 5'000'000, 85, 1, 1'000'000,
+     "reads odometry and motor status, publishes the ego state, gates and sends the actuator command"},
+    {TaskId::kControl, "control", 0, 80, 1, 10'000'000,
+     "mode machine, per-truck stack step (references, iLQR), actuator command, log record"},
+    {TaskId::kTelemetry, "telemetry", 100'000'000, 0, -1, 0,
+     "drains log records to the log file, systemd watchdog"},
+}};
+
+[[nodiscard]] constexpr const TaskSpec& task(TaskId id) { return kTaskTable[static_cast<std::size_t>(id)]; }
+
+// The table is in TaskId order and its priorities keep the guard on top.
+static_assert([] {
+  for (std::size_t i = 0; i < kTaskCount; ++i) {
+    if (static_cast<std::size_t>(kTaskTable[i].id) != i) return false;
+  }
+  for (const auto& t : kTaskTable) {
+    if (t.id != TaskId::kGuard && t.priority >= kTaskTable[0].priority) return false;
+    if (t.priority < 0 || t.priority > 99) return false;
+  }
+  return true;
+}());
+
+}  // namespace convoy::runtime
