@@ -34,3 +34,10 @@ target_link_libraries(convoy_runtime PUBLIC convoy::hal Boost::headers nlohmann_
 add_library(convoy_alloc_hook STATIC runtime/src/alloc_hook.cpp)
 target_include_directories(convoy_alloc_hook PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
 target_link_libraries(convoy_alloc_hook PRIVATE convoy_warnings)
+
+# convoyd: the real-time executable, one per truck.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+add_executable(convoyd convoyd/convoyd.cpp)
+target_link_libraries(convoyd PRIVATE convoy::runtime convoy::stack convoy::sim convoy::config convoy::hal_mock
+                      convoy_alloc_hook CLI11::CLI11 PkgConfig::SYSTEMD Threads::Threads convoy_warnings)

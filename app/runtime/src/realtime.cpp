@@ -4,6 +4,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
 
 #include <cerrno>
 #include <cstring>
@@ -68,6 +69,8 @@ ThreadSetup prepare_thread(const TaskSpec& spec, std::size_t stack_bytes) {
                    "), running SCHED_OTHER";
     }
   }
+  // Timer slack (50 us by default for SCHED_OTHER) would be added to every wake-up.
+  prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   prefault_stack(stack_bytes);
   return r;
 }

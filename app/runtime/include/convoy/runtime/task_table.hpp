@@ -20,6 +20,7 @@ struct TaskSpec {
   int priority;   // SCHED_FIFO priority 1..99; 0 = SCHED_OTHER (not real-time)
   int cpu;        // CPU to pin to; -1 = not pinned
   std::int64_t budget_ns;  // run time above this counts as an overrun; 0 = period
+  std::int64_t offset_ns;  // release phase after the common start
   std::string_view does;
 };
 
@@ -28,14 +29,17 @@ struct TaskSpec {
 // thing that stops the truck. The HAL I/O task sits above control because it is short
 // and its period is shorter. CPU 1 runs the real-time tasks; CPU 0 keeps the kernel's
 // housekeeping, the DDS threads (comms) and the telemetry writer.
+// Phases: the HAL task releases first and publishes a fresh ego state; control follows
+// 1 ms later, so it neither queues behind the HAL task nor works on a 5 ms old sample;
+// the guard checks half a HAL period later, away from both.
 inline constexpr std::array<TaskSpec, kTaskCount> kTaskTable{{
-    {TaskId::kGuard, "guard", 5'000'000, 90, 1, 200'000,
+    {TaskId::kGuard, "guard", 5'000'000, 90, 1, 200'000, 2'500'000,
      "stall guard: checks the control task's heartbeat and latches a controlled stop"},
-    {TaskId::kHalIo, "hal_io", 5'000'000, 85, 1, 1'000'000,
+    {TaskId::kHalIo, "hal_io", 5'000'000, 85, 1, 1'000'000, 0,
      "reads odometry and motor status, publishes the ego state, gates and sends the actuator command"},
-    {TaskId::kControl, "control", 0, 80, 1, 10'000'000,
+    {TaskId::kControl, "control", 0, 80, 1, 10'000'000, 1'000'000,
      "mode machine, per-truck stack step (references, iLQR), actuator command, log record"},
-    {TaskId::kTelemetry, "telemetry", 100'000'000, 0, -1, 0,
+    {TaskId::kTelemetry, "telemetry", 100'000'000, 0, -1, 0, 50'000'000,
      "drains log records to the log file, systemd watchdog"},
 }};
 

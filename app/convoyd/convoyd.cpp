@@ -1,0 +1,724 @@
+// convoyd: one truck's whole stack as one statically scheduled real-time process.
+//
+//   convoyd --config FILE --hal mock [--scenario FILE] [--profile SECONDS] ...
+//
+// init: parse the config and the scenario, build the per-truck stack, the HAL and the
+// channels, tune malloc and lock memory, spawn one thread per entry of the task table
+// (each applies its priority and CPU, prefaults its stack and waits). Everything that
+// allocates or can fail happens here, before any actuator is touched.
+// run: release the tasks on one common start time; the main thread only waits for
+// signals. SIGINT/SIGTERM: stop command to the actuators, join, flush, report, exit 0.
+// SIGUSR1: reset out of SAFE_STOP (only once its cause is gone).
+#include <sys/resource.h>
+#include <systemd/sd-daemon.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "convoy/config/truck_config.hpp"
+#include "convoy/hal/mock/mock_vehicle.hpp"
+#include "convoy/runtime/alloc_hook.hpp"
+#include "convoy/runtime/histogram.hpp"
+#include "convoy/runtime/mode_machine.hpp"
+#include "convoy/runtime/profile_report.hpp"
+#include "convoy/runtime/realtime.hpp"
+#include "convoy/runtime/seqlock.hpp"
+#include "convoy/runtime/spsc_ring.hpp"
+#include "convoy/runtime/stall_guard.hpp"
+#include "convoy/runtime/task_table.hpp"
+#include "convoy/runtime/triple_buffer.hpp"
+#include "convoy/sim/scenario.hpp"
+#include "convoy/sim/simulator.hpp"
+#include "convoy/stack/any_stack.hpp"
+#include "convoy/stack/neighbour_report.hpp"
+
+namespace {
+
+using namespace convoy;
+using runtime::now_ns;
+using runtime::RunMode;
+using runtime::TaskId;
+
+constexpr int kExitOk = 0;
+constexpr int kExitInternal = 1;  // the process cannot vouch for itself (self-test failed)
+constexpr int kExitStartup = 2;   // bad command line, config, scenario or device
+
+struct Options {
+  std::string config_file = std::string(CONVOY_CONFIG_DIR) + "/truck.yaml";
+  std::string hal;
+  std::string scenario_file = std::string(CONVOY_CONFIG_DIR) + "/scenarios/infinity.yaml";
+  double profile_s = 0.0;
+  std::string profile_json;
+  std::string log_file;
+  bool status = false;
+  std::uint64_t seed = 1;
+  std::string inject_stall;      // "T:MS"
+  double inject_alloc_s = -1.0;  // fault injection: one heap allocation in control at T
+};
+
+// A start-up failure, phrased for the operator.
+struct StartupError {
+  std::string message;
+};
+
+// ---- what crosses between threads ------------------------------------------------
+
+struct EgoSample {
+  hal::Odometry odom{};
+  double speed_measured = 0.0;  // motor controller's wheel speed [m/s]
+  double steer_measured = 0.0;  // servo angle [rad]
+  std::uint32_t faults = 0;
+  std::int64_t read_ns = 0;
+};
+
+struct CommandSample {
+  hal::ActuatorCommand cmd{};
+  std::int64_t release_ns = 0;  // the control activation that computed it
+};
+
+struct LogRecord {  // one control period, for the log file
+  double t;
+  std::uint8_t mode, reason, stack_mode, status;
+  std::int32_t iterations;
+  double px, py, yaw, v, cmd_speed, cmd_steer, ego_s, d_ref;
+  std::int64_t exec_ns;
+};
+
+constexpr int kMaxPlan = 81;
+struct PlanSnapshot {
+  double t = 0.0;
+  int n = 0;
+  std::array<control::State, kMaxPlan> x{};
+};
+
+struct ModeChange {
+  double t;
+  RunMode from, to;
+  runtime::ModeReason reason;
+};
+constexpr std::size_t kMaxModeChanges = 256;
+
+struct Shared {
+  runtime::Seqlock<EgoSample> ego;
+  runtime::Seqlock<CommandSample> command;
+  // Neighbour reports, written by comms (DDS) once it exists; until then no truck has
+  // neighbours to hear and these stay empty.
+  runtime::Seqlock<stack::NeighbourReport> lead, follow;
+  runtime::SpscRing<LogRecord, 4096> log;
+  runtime::TripleBuffer<PlanSnapshot> plan;
+
+  std::array<runtime::TaskStats, runtime::kTaskCount> stats;
+  std::atomic<std::int64_t> hb_release_ns{0}, hb_end_ns{0};
+  std::atomic<std::uint8_t> guard_trip{0};  // runtime::GuardTrip
+  std::atomic<std::int64_t> guard_trip_ns{0};
+  std::atomic<std::uint32_t> reset_generation{0};
+  std::atomic<std::uint8_t> mode{0};
+
+  std::atomic<int> prepared{0};
+  std::atomic<bool> go{false};
+  std::atomic<bool> shutting_down{false};  // stop commands to the actuators
+  std::atomic<bool> running{true};         // tasks leave their loops when false
+  std::int64_t t0_ns = 0;                  // common start, set before go
+
+  std::array<ModeChange, kMaxModeChanges> mode_changes{};
+  std::atomic<std::size_t> mode_change_count{0};
+  std::atomic<std::uint64_t> hal_send_errors{0}, nonfinite_commands{0}, shutdown_stops{0};
+  std::atomic<std::uint64_t> seqlock_misses{0};
+};
+
+std::atomic<bool> g_armed{false};  // actuators may be commanded (set at the end of init)
+
+// ---- the tasks ---------------------------------------------------------------------
+
+struct Setup {
+  config::TruckConfig cfg;
+  sim::Scenario scenario;
+  std::unique_ptr<control::Path> mission;
+  std::unique_ptr<stack::AnyStack> stack;
+  std::unique_ptr<hal::mock::MockVehicle> vehicle;
+  std::int64_t control_period_ns = 20'000'000;
+  double inject_stall_at_s = -1.0;
+  std::int64_t inject_stall_ns = 0;
+  double inject_alloc_at_s = -1.0;
+  std::FILE* log = nullptr;
+  std::vector<char> log_buffer;
+  bool status = false;
+};
+
+double seconds_since(const Shared& sh, std::int64_t t_ns) { return static_cast<double>(t_ns - sh.t0_ns) * 1e-9; }
+
+template <class Body>
+void periodic(Shared& sh, TaskId id, std::int64_t period_ns, std::int64_t budget_ns, Body&& body) {
+  runtime::TaskStats& stats = sh.stats[static_cast<std::size_t>(id)];
+  // wait() adds one period before the first release.
+  runtime::PeriodicRelease rel(sh.t0_ns + runtime::task(id).offset_ns - period_ns, period_ns);
+  while (sh.running.load(std::memory_order_acquire)) {
+    const std::int64_t release = rel.wait(stats);
+    const std::int64_t start = now_ns();
+    body(release);
+    rel.finish(stats, release, start, now_ns(), budget_ns);
+  }
+}
+
+void guard_task(Shared& sh, const Setup& su) {
+  runtime::StallGuardParams gp;
+  gp.control_period_ns = su.control_period_ns;
+  gp.missed_deadlines = static_cast<std::uint32_t>(su.cfg.runtime.stall_missed_deadlines);
+  gp.stall_ns = static_cast<std::int64_t>(su.cfg.runtime.stall_ms * 1e6);
+  runtime::StallGuard guard(gp);
+  std::uint32_t reset_seen = 0;
+  const auto& spec = runtime::task(TaskId::kGuard);
+  const auto& control_stats = sh.stats[static_cast<std::size_t>(TaskId::kControl)];
+  periodic(sh, TaskId::kGuard, spec.period_ns, spec.budget_ns, [&](std::int64_t) {
+    runtime::Heartbeat hb;
+    hb.last_release_ns = sh.hb_release_ns.load(std::memory_order_acquire);
+    hb.last_end_ns = sh.hb_end_ns.load(std::memory_order_acquire);
+    hb.missed_in_a_row = control_stats.missed_in_a_row.load(std::memory_order_relaxed);
+    const std::int64_t now = now_ns();
+    const std::uint32_t gen = sh.reset_generation.load(std::memory_order_acquire);
+    if (gen != reset_seen) {
+      reset_seen = gen;
+      if (guard.trip() != runtime::GuardTrip::kNone && guard.reset(now, hb)) {
+        sh.guard_trip.store(0, std::memory_order_release);
+      }
+    }
+    if (sh.guard_trip.load(std::memory_order_relaxed) == 0) {
+      const runtime::GuardTrip trip = guard.check(now, hb);
+      if (trip != runtime::GuardTrip::kNone) {
+        sh.guard_trip_ns.store(now, std::memory_order_relaxed);
+        sh.guard_trip.store(static_cast<std::uint8_t>(trip), std::memory_order_release);
+      }
+    }
+  });
+}
+
+hal::ActuatorCommand within_limits(hal::ActuatorCommand c, const control::ControllerParams& p, Shared& sh) {
+  if (!std::isfinite(c.speed) || !std::isfinite(c.steer)) {
+    sh.nonfinite_commands.fetch_add(1, std::memory_order_relaxed);
+    return {0.0, 0.0};
+  }
+  c.speed = std::clamp(c.speed, 0.0, 10.0);
+  c.steer = std::clamp(c.steer, -p.vehicle.steer_max, p.vehicle.steer_max);
+  return c;
+}
+
+// Reads the devices, publishes the ego state, and is the one place that talks to the
+// motor controller: it forwards the control task's command unless the stall guard has
+// tripped, the command is stale, or the process is shutting down; then it stops the
+// truck itself.
+void hal_task(Shared& sh, Setup& su) {
+  const auto& spec = runtime::task(TaskId::kHalIo);
+  const double dt = static_cast<double>(spec.period_ns) * 1e-9;
+  const std::int64_t stale_ns = static_cast<std::int64_t>(su.cfg.runtime.stall_ms * 1e6);
+  runtime::ControlledStop stop;
+  bool commanded = false;
+  EgoSample ego;
+  periodic(sh, TaskId::kHalIo, spec.period_ns, spec.budget_ns, [&](std::int64_t release) {
+    su.vehicle->advance_to(seconds_since(sh, release));
+    hal::MotorStatus ms;
+    if (su.vehicle->read(ms) == hal::HalStatus::kOk) {
+      ego.speed_measured = ms.speed;
+      ego.steer_measured = ms.steer;
+      ego.faults = ms.faults;
+    }
+    if (su.vehicle->read(ego.odom) == hal::HalStatus::kOk) {
+      ego.read_ns = now_ns();
+      sh.ego.store(ego);
+    }
+
+    CommandSample c;
+    const bool have = sh.command.load(c);
+    const bool fresh = have && now_ns() - c.release_ns <= stale_ns;
+    hal::ActuatorCommand out{};
+    if (sh.shutting_down.load(std::memory_order_acquire)) {
+      out = {0.0, ego.steer_measured};  // stop now; the speed loop brakes within traction
+      sh.shutdown_stops.fetch_add(1, std::memory_order_relaxed);
+    } else if (sh.guard_trip.load(std::memory_order_acquire) != 0 || (commanded && !fresh)) {
+      if (!stop.active()) stop.start(ego.speed_measured, ego.steer_measured, su.cfg.runtime.stop_decel);
+      out = stop.next(dt);
+    } else if (fresh) {
+      stop.clear();
+      out = c.cmd;
+    } else {
+      return;  // control has not commanded yet: the actuators stay untouched
+    }
+    if (!g_armed.load(std::memory_order_acquire)) return;
+    commanded = true;
+    if (su.vehicle->send(within_limits(out, su.cfg.controller, sh)) != hal::HalStatus::kOk) {
+      sh.hal_send_errors.fetch_add(1, std::memory_order_relaxed);
+    }
+  });
+}
+
+void control_task(Shared& sh, Setup& su) {
+  const auto& spec = runtime::task(TaskId::kControl);
+  const auto& rp = su.cfg.runtime;
+  const double dt = su.cfg.controller.dt;
+  runtime::ModeParams mp;
+  mp.init_timeout_s = rp.init_timeout_s;
+  mp.fallbacks_to_stop = rp.fallbacks_to_stop;
+  runtime::ModeMachine machine(mp);
+  runtime::ControlledStop stop;
+  const bool lead_expected = rp.truck_index > 1;
+  const bool follow_expected = rp.truck_index < rp.convoy_size;
+  const bool leader = rp.truck_index == 1;
+  bool stack_fallback = false;
+  bool stall_injected = false;
+  bool alloc_injected = false;
+  std::uint32_t reset_seen = 0;
+  int reset_pending = 0;
+  hal::ActuatorCommand last{};
+  EgoSample ego;
+  bool have_ego = false;
+  std::array<control::State, kMaxPlan> plan{};
+
+  periodic(sh, TaskId::kControl, su.control_period_ns, spec.budget_ns, [&](std::int64_t release) {
+    const double t = seconds_since(sh, release);
+    if (su.inject_stall_at_s >= 0.0 && !stall_injected && t >= su.inject_stall_at_s) {
+      stall_injected = true;  // fault injection: this activation hangs
+      timespec ts{static_cast<time_t>(su.inject_stall_ns / 1'000'000'000),
+                  static_cast<long>(su.inject_stall_ns % 1'000'000'000)};
+      while (clock_nanosleep(CLOCK_MONOTONIC, 0, &ts, &ts) == EINTR) {
+      }
+    }
+
+    if (su.inject_alloc_at_s >= 0.0 && !alloc_injected && t >= su.inject_alloc_at_s) {
+      alloc_injected = true;  // fault injection: the counter must see this
+      auto* p = new std::array<double, 16>();
+      asm volatile("" : : "g"(p) : "memory");
+      delete p;
+    }
+    if (sh.ego.load(ego)) {
+      have_ego = true;
+    } else if (have_ego) {
+      sh.seqlock_misses.fetch_add(1, std::memory_order_relaxed);
+    }
+    stack::StackInputs in;
+    in.ego = ego.odom;
+    stack::NeighbourReport r;
+    if (lead_expected && sh.lead.load(r)) in.lead = r;
+    if (follow_expected && sh.follow.load(r)) in.follow = r;
+    auto fresh = [&](const std::optional<stack::NeighbourReport>& n) {
+      return n && t - n->t_sample <= rp.neighbour_timeout_s;
+    };
+
+    const std::uint32_t gen = sh.reset_generation.load(std::memory_order_acquire);
+    if (gen != reset_seen) {
+      reset_seen = gen;
+      reset_pending = 25;  // the guard clears its latch on its own period; give it time
+    }
+    runtime::ModeInputs mi;
+    mi.t = t;
+    mi.ego_fresh = have_ego && t - ego.odom.t <= rp.ego_timeout_s;
+    mi.hal_fault = have_ego && ego.faults != 0;
+    mi.lead_expected = lead_expected;
+    mi.lead_fresh = fresh(in.lead);
+    mi.follow_expected = follow_expected;
+    mi.follow_fresh = fresh(in.follow);
+    mi.stack_fallback = stack_fallback;
+    mi.guard_tripped = sh.guard_trip.load(std::memory_order_acquire) != 0;
+    mi.stop_request = sh.shutting_down.load(std::memory_order_acquire);
+    mi.reset_request = reset_pending > 0;
+    if (reset_pending > 0) --reset_pending;
+    const RunMode before = machine.mode();
+    const RunMode mode = machine.update(mi);
+    if (mode != before) {
+      const std::size_t k = sh.mode_change_count.load(std::memory_order_relaxed);
+      if (k < kMaxModeChanges) {
+        sh.mode_changes[k] = {t, before, mode, machine.reason()};
+        sh.mode_change_count.store(k + 1, std::memory_order_release);
+      }
+      if (before == RunMode::kSafeStop) reset_pending = 0;
+    }
+    sh.mode.store(static_cast<std::uint8_t>(mode), std::memory_order_relaxed);
+
+    stack::StackOutputs out;
+    hal::ActuatorCommand cmd{0.0, 0.0};
+    switch (mode) {
+      case RunMode::kInit:
+      case RunMode::kWaitNeighbours:
+        stop.clear();
+        stack_fallback = false;
+        break;  // hold still
+      case RunMode::kConvoy:
+      case RunMode::kDegraded: {
+        stop.clear();
+        in.target_speed = leader || su.scenario.path_known_to_followers ? sim::target_speed_at(su.scenario, t)
+                                                                        : su.scenario.target_speed;
+        if (!lead_expected && !leader) in.target_speed = 0.0;
+        out = su.stack->step(in, t);
+        stack_fallback = out.mode == stack::Mode::kFallback;
+        cmd = out.cmd;
+        break;
+      }
+      case RunMode::kSafeStop:
+      case RunMode::kFault:
+        if (!stop.active()) stop.start(ego.speed_measured, last.steer, rp.stop_decel);
+        cmd = stop.next(dt);
+        break;
+    }
+    cmd = within_limits(cmd, su.cfg.controller, sh);
+    last = cmd;
+    sh.command.store({cmd, release});
+
+    PlanSnapshot& ps = sh.plan.write_slot();
+    ps.t = t;
+    ps.n = su.stack->plan(plan);
+    std::copy_n(plan.begin(), ps.n, ps.x.begin());
+    sh.plan.publish();
+
+    const std::int64_t end = now_ns();
+    (void)sh.log.try_push({t, static_cast<std::uint8_t>(mode), static_cast<std::uint8_t>(machine.reason()),
+                           static_cast<std::uint8_t>(out.mode), static_cast<std::uint8_t>(out.status),
+                           out.iterations, ego.odom.px, ego.odom.py, ego.odom.yaw, ego.odom.v, cmd.speed, cmd.steer,
+                           out.ego_s, out.d_ref_lead, end - release});
+    sh.hb_release_ns.store(release, std::memory_order_release);
+    sh.hb_end_ns.store(end, std::memory_order_release);
+  });
+}
+
+// Not real-time: drains the log ring to the log file, prints the status line, pets the
+// systemd watchdog while the control task is alive.
+void telemetry_task(Shared& sh, Setup& su) {
+  const auto& spec = runtime::task(TaskId::kTelemetry);
+  std::int64_t last_status = 0;
+  const bool watchdog = sd_watchdog_enabled(0, nullptr) > 0;
+  auto drain = [&] {
+    LogRecord r;
+    while (sh.log.try_pop(r)) {
+      if (!su.log) continue;
+      std::fprintf(su.log, "%.3f,%s,%s,%u,%u,%d,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f,%.3f,%.3f,%.1f\n", r.t,
+                   runtime::to_string(static_cast<RunMode>(r.mode)),
+                   runtime::to_string(static_cast<runtime::ModeReason>(r.reason)), r.stack_mode, r.status,
+                   r.iterations, r.px, r.py, r.yaw, r.v, r.cmd_speed, r.cmd_steer, r.ego_s, r.d_ref,
+                   static_cast<double>(r.exec_ns) * 1e-3);
+    }
+  };
+  periodic(sh, TaskId::kTelemetry, spec.period_ns, spec.budget_ns, [&](std::int64_t release) {
+    drain();
+    if (watchdog && release - sh.hb_end_ns.load(std::memory_order_acquire) < 500'000'000) {
+      sd_notify(0, "WATCHDOG=1");
+    }
+    const PlanSnapshot* p = nullptr;
+    const bool new_plan = sh.plan.read(p);
+    if (su.status && release - last_status >= 1'000'000'000) {
+      last_status = release;
+      EgoSample e;
+      const bool have = sh.ego.load(e);
+      const auto& cs = sh.stats[static_cast<std::size_t>(TaskId::kControl)];
+      std::fprintf(stderr,
+                   "convoyd: t=%.1f s mode=%s v=%.2f m/s plan_end=(%.1f, %.1f)%s control wake p99=%lld us "
+                   "exec p99=%lld us missed=%llu\n",
+                   seconds_since(sh, release), runtime::to_string(static_cast<RunMode>(sh.mode.load())),
+                   have ? e.odom.v : 0.0, p->n ? p->x[static_cast<std::size_t>(p->n - 1)](0) : 0.0,
+                   p->n ? p->x[static_cast<std::size_t>(p->n - 1)](1) : 0.0, new_plan ? "" : " (old)",
+                   static_cast<long long>(cs.wakeup.percentile_us(0.99)),
+                   static_cast<long long>(cs.exec.percentile_us(0.99)),
+                   static_cast<unsigned long long>(cs.missed_deadlines.load()));
+    }
+  });
+  drain();
+  if (su.log) std::fflush(su.log);
+}
+
+// ---- init --------------------------------------------------------------------------
+
+Setup init(const Options& o) {
+  Setup su;
+  if (o.hal != "mock") {
+    throw StartupError{"--hal '" + o.hal +
+                        "': no such HAL in this build; available: mock (the simulated truck). The SocketCAN "
+                        "motor controller and IMU drivers are not built yet."};
+  }
+  try {
+    su.cfg = config::load_truck_config(o.config_file);
+  } catch (const config::ConfigError& e) {
+    throw StartupError{e.what()};
+  }
+  try {
+    su.scenario = sim::load_scenario(o.scenario_file);
+  } catch (const sim::ScenarioError& e) {
+    throw StartupError{e.what()};
+  }
+  const auto& rp = su.cfg.runtime;
+  su.control_period_ns = static_cast<std::int64_t>(std::llround(su.cfg.controller.dt * 1e9));
+  if (o.profile_s < 0.0) throw StartupError{"--profile " + std::to_string(o.profile_s) + ": must be >= 0 s"};
+  if (!o.inject_stall.empty()) {
+    double at = 0, ms = 0;
+    char tail = 0;
+    if (std::sscanf(o.inject_stall.c_str(), "%lf:%lf%c", &at, &ms, &tail) != 2 || !(at >= 0) || !(ms > 0) ||
+        ms > 60000) {
+      throw StartupError{"--inject-stall '" + o.inject_stall + "': expected T:MS (seconds after start, stall in ms)"};
+    }
+    su.inject_stall_at_s = at;
+    su.inject_stall_ns = static_cast<std::int64_t>(ms * 1e6);
+  }
+
+  su.inject_alloc_at_s = o.inject_alloc_s;
+
+  su.mission = std::make_unique<control::Path>();
+  sim::build_path(su.scenario.path, *su.mission);
+  const int L = rp.convoy_size;
+  const int i = rp.truck_index - 1;
+  const auto starts = sim::start_poses(su.scenario, *su.mission, L, o.seed);
+
+  stack::StackParams sp;
+  sp.controller = su.cfg.controller;
+  sp.neighbour_timeout_s = rp.neighbour_timeout_s;
+  const bool knows_path = i == 0 || su.scenario.path_known_to_followers;
+  su.stack = stack::make_convoy_stack(sp, knows_path ? su.mission.get() : nullptr);
+
+  hal::mock::WorldParams wp;
+  wp.seed = o.seed + static_cast<std::uint64_t>(i);
+  wp.walls = su.scenario.walls;
+  wp.columns = su.scenario.columns;
+  wp.ground = su.scenario.ground;
+  hal::mock::TruckParams tp;
+  tp.wheelbase = su.cfg.controller.vehicle.wheelbase_m;
+  tp.steer_max = su.cfg.controller.vehicle.steer_max;
+  for (const auto& c : su.scenario.speed_caps) {
+    if (c.truck == rp.truck_index) tp.speed_cap = c.max_speed;
+  }
+  su.vehicle = std::make_unique<hal::mock::MockVehicle>(wp, tp, starts[static_cast<std::size_t>(i)]);
+
+  if (!o.log_file.empty()) {
+    su.log = std::fopen(o.log_file.c_str(), "w");
+    if (!su.log) throw StartupError{o.log_file + ": cannot open log file (" + std::strerror(errno) + ")"};
+    su.log_buffer.resize(1 << 20);
+    std::setvbuf(su.log, su.log_buffer.data(), _IOFBF, su.log_buffer.size());
+    std::fprintf(su.log, "t,mode,reason,stack_mode,solve_status,iterations,px,py,yaw,v,cmd_speed,cmd_steer,ego_s,"
+                         "d_ref_lead,exec_us\n");
+  }
+  su.status = o.status;
+  return su;
+}
+
+int run(const Options& o) {
+  Setup su;
+  try {
+    su = init(o);
+  } catch (const StartupError& e) {
+    std::fprintf(stderr, "convoyd: start-up failed: %s\n", e.message.c_str());
+    return kExitStartup;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "convoyd: start-up failed: %s\n", e.what());
+    return kExitStartup;
+  }
+
+  // Signals are taken synchronously by the main thread only (sigtimedwait).
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGINT);
+  sigaddset(&sigs, SIGTERM);
+  sigaddset(&sigs, SIGUSR1);
+  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+
+  const runtime::ProcessSetup ps = runtime::prepare_process();
+  for (const auto& w : ps.warnings) std::fprintf(stderr, "convoyd: warning: %s\n", w.c_str());
+
+  auto sh = std::make_unique<Shared>();
+  std::array<runtime::ThreadSetup, runtime::kTaskCount> setups{};
+  std::vector<std::thread> threads;
+  threads.reserve(runtime::kTaskCount);
+  for (const auto& spec : runtime::kTaskTable) {
+    threads.emplace_back([&, spec] {
+      setups[static_cast<std::size_t>(spec.id)] = runtime::prepare_thread(spec);
+      sh->prepared.fetch_add(1, std::memory_order_acq_rel);
+      while (!sh->go.load(std::memory_order_acquire)) {
+        timespec ts{0, 1'000'000};
+        nanosleep(&ts, nullptr);
+      }
+      if (!sh->running.load(std::memory_order_acquire)) return;
+      switch (spec.id) {
+        case TaskId::kGuard: guard_task(*sh, su); break;
+        case TaskId::kHalIo: hal_task(*sh, su); break;
+        case TaskId::kControl: control_task(*sh, su); break;
+        case TaskId::kTelemetry: telemetry_task(*sh, su); break;
+      }
+    });
+  }
+  while (sh->prepared.load(std::memory_order_acquire) < static_cast<int>(runtime::kTaskCount)) {
+    timespec ts{0, 1'000'000};
+    nanosleep(&ts, nullptr);
+  }
+  bool any_rt_refused = false;
+  for (std::size_t k = 0; k < runtime::kTaskCount; ++k) {
+    if (!setups[k].warning.empty()) {
+      std::fprintf(stderr, "convoyd: warning: task %.*s: %s\n", static_cast<int>(runtime::kTaskTable[k].name.size()),
+                   runtime::kTaskTable[k].name.data(), setups[k].warning.c_str());
+      any_rt_refused = any_rt_refused || (runtime::kTaskTable[k].priority > 0 && !setups[k].realtime);
+    }
+  }
+  if (any_rt_refused) {
+    std::fprintf(stderr, "convoyd: warning: real-time scheduling refused; running SCHED_OTHER without timing "
+                         "guarantees (grant CAP_SYS_NICE / LimitRTPRIO, or an RT budget under cgroup v1)\n");
+  }
+
+  // The allocation counter proves itself before it is trusted.
+  const bool counter_ok = runtime::alloc::self_test();
+  if (runtime::alloc::available() && !counter_ok) {
+    std::fprintf(stderr, "convoyd: allocation counter self-test failed; refusing to run unverified\n");
+    sh->running = false;
+    sh->go = true;
+    for (auto& th : threads) th.join();
+    return kExitInternal;
+  }
+
+  // ---- the switch to run: nothing below allocates until the tasks are joined. ----
+  rusage ru0{};
+  getrusage(RUSAGE_SELF, &ru0);
+  const std::int64_t allocs0 = runtime::alloc::process_count();
+  sh->t0_ns = now_ns() + 2'000'000;
+  sh->hb_release_ns = sh->t0_ns + runtime::task(TaskId::kControl).offset_ns - su.control_period_ns;
+  sh->hb_end_ns = sh->t0_ns + runtime::task(TaskId::kControl).offset_ns;
+  g_armed.store(true, std::memory_order_release);
+  sh->go.store(true, std::memory_order_release);
+  sd_notify(0, "READY=1");
+
+  const std::int64_t end_ns = o.profile_s > 0.0 ? sh->t0_ns + static_cast<std::int64_t>(o.profile_s * 1e9) : 0;
+  int stop_signal = 0;
+  for (;;) {
+    timespec wait{0, 100'000'000};
+    const int s = sigtimedwait(&sigs, nullptr, &wait);
+    if (s == SIGINT || s == SIGTERM) {
+      stop_signal = s;
+      break;
+    }
+    if (s == SIGUSR1) sh->reset_generation.fetch_add(1, std::memory_order_acq_rel);
+    if (end_ns && now_ns() >= end_ns) break;
+  }
+  // Stop command to the actuators, repeated for shutdown_stop_s so a lost frame does not
+  // leave the truck running on its last setpoint.
+  sh->shutting_down.store(true, std::memory_order_release);
+  const auto hold = static_cast<long>(su.cfg.runtime.shutdown_stop_s * 1e9);
+  timespec ts{hold / 1'000'000'000, hold % 1'000'000'000};
+  while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
+  }
+  const std::int64_t run_end_ns = now_ns();
+  sh->running.store(false, std::memory_order_release);
+  for (auto& th : threads) th.join();
+  const std::int64_t allocs = runtime::alloc::process_count() - allocs0;
+  rusage ru1{};
+  getrusage(RUSAGE_SELF, &ru1);
+  // ---- report (allocates freely from here) ----
+
+  const double seconds = static_cast<double>(run_end_ns - sh->t0_ns) * 1e-9;
+  std::vector<runtime::TaskReport> reports;
+  for (std::size_t k = 0; k < runtime::kTaskCount; ++k) {
+    const auto& spec = runtime::kTaskTable[k];
+    runtime::TaskReport r;
+    r.spec = &spec;
+    r.period_ns = spec.id == TaskId::kControl ? su.control_period_ns : spec.period_ns;
+    r.budget_ns = spec.budget_ns;
+    r.realtime = setups[k].realtime;
+    r.pinned = setups[k].pinned;
+    r.stats = &sh->stats[k];
+    reports.push_back(r);
+  }
+  const long majflt = ru1.ru_majflt - ru0.ru_majflt;
+  const long minflt = ru1.ru_minflt - ru0.ru_minflt;
+  const auto final_mode = static_cast<RunMode>(sh->mode.load());
+  const std::size_t nchanges = sh->mode_change_count.load();
+
+  if (o.profile_s > 0.0 || !o.profile_json.empty()) print_profile_table(stdout, reports, seconds);
+  std::printf("after init: %lld heap allocations (%s), %ld major and %ld minor page faults; memory %s\n",
+              static_cast<long long>(allocs),
+              runtime::alloc::available() ? (counter_ok ? "counter self-test passed" : "counter self-test FAILED")
+                                          : "not counted in sanitizer builds",
+              majflt, minflt, ps.memory_locked ? "locked" : "NOT locked");
+  std::printf("final mode %s; stall guard %s; %zu mode changes; vehicle %.2f m/s, %zu collisions\n",
+              runtime::to_string(final_mode),
+              runtime::to_string(static_cast<runtime::GuardTrip>(sh->guard_trip.load())), nchanges,
+              su.vehicle->truth().v, su.vehicle->collisions());
+  for (std::size_t k = 0; k < nchanges; ++k) {
+    const ModeChange& m = sh->mode_changes[k];
+    std::printf("  %8.3f s  %s -> %s (%s)\n", m.t, runtime::to_string(m.from), runtime::to_string(m.to),
+                runtime::to_string(m.reason));
+  }
+  if (stop_signal) std::printf("stopped by %s\n", stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
+
+  if (!o.profile_json.empty()) {
+    nlohmann::json j;
+    j["duration_s"] = seconds;
+    j["control_rate_hz"] = 1.0 / su.cfg.controller.dt;
+    j["tasks"] = runtime::profile_json(reports);
+    j["allocations_after_init"] = runtime::alloc::available() ? nlohmann::json(allocs) : nlohmann::json(nullptr);
+    j["alloc_counter_self_test"] = counter_ok;
+    j["major_faults_after_init"] = majflt;
+    j["minor_faults_after_init"] = minflt;
+    j["memory_locked"] = ps.memory_locked;
+    j["final_mode"] = runtime::to_string(final_mode);
+    j["guard_trip"] = runtime::to_string(static_cast<runtime::GuardTrip>(sh->guard_trip.load()));
+    j["guard_trip_s"] = sh->guard_trip.load() ? nlohmann::json(seconds_since(*sh, sh->guard_trip_ns.load()))
+                                              : nlohmann::json(nullptr);
+    nlohmann::json changes = nlohmann::json::array();
+    for (std::size_t k = 0; k < nchanges; ++k) {
+      const ModeChange& m = sh->mode_changes[k];
+      changes.push_back({{"t", m.t},
+                         {"from", runtime::to_string(m.from)},
+                         {"to", runtime::to_string(m.to)},
+                         {"reason", runtime::to_string(m.reason)}});
+    }
+    j["mode_changes"] = changes;
+    j["log_dropped"] = sh->log.dropped();
+    j["hal_send_errors"] = sh->hal_send_errors.load();
+    j["nonfinite_commands"] = sh->nonfinite_commands.load();
+    j["shutdown_stop_commands"] = sh->shutdown_stops.load();
+    j["vehicle"] = {{"speed", su.vehicle->truth().v},
+                    {"px", su.vehicle->truth().px},
+                    {"py", su.vehicle->truth().py},
+                    {"commands", su.vehicle->commands()},
+                    {"last_command_speed", su.vehicle->last_command().speed},
+                    {"collisions", su.vehicle->collisions()}};
+    j["stop_signal"] = stop_signal == SIGINT ? "SIGINT" : stop_signal == SIGTERM ? "SIGTERM" : "";
+    std::ofstream f(o.profile_json);
+    f << j.dump(2) << "\n";
+    if (!f) {
+      std::fprintf(stderr, "convoyd: %s: cannot write the profile JSON\n", o.profile_json.c_str());
+      return kExitInternal;
+    }
+  }
+  if (su.log) std::fclose(su.log);
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{"convoyd: one truck's convoy stack as a statically scheduled real-time process"};
+  app.add_option("--config", o.config_file, "truck config (YAML; names its controller file)")->capture_default_str();
+  app.add_option("--hal", o.hal, "hardware backend: mock (the simulated truck)")->required();
+  app.add_option("--scenario", o.scenario_file, "scenario: path, target speed, world (mock HAL)")
+      ->capture_default_str();
+  app.add_option("--profile", o.profile_s, "run this many seconds, then print the timing table and exit");
+  app.add_option("--profile-json", o.profile_json, "write the timing figures and run summary as JSON");
+  app.add_option("--log", o.log_file, "write one CSV record per control period");
+  app.add_flag("--status", o.status, "print a status line every second (stderr)");
+  app.add_option("--seed", o.seed, "mock HAL noise seed")->capture_default_str();
+  app.add_option("--inject-stall", o.inject_stall,
+                 "fault injection: T:MS stalls the control task once, T s after start, for MS ms");
+  app.add_option("--inject-alloc", o.inject_alloc_s,
+                 "fault injection: one heap allocation in the control task T s after start");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitStartup;
+  }
+  return run(o);
+}
