@@ -10,7 +10,6 @@ add_executable(convoy-demo convoy_demo.cpp)
 target_link_libraries(convoy-demo PRIVATE convoy::control convoy::config CLI11::CLI11 convoy_warnings)
 
 # The lock-step simulator: scenarios, the run loop and its reports.
-find_package(nlohmann_json REQUIRED)
 add_library(convoy_sim sim/src/scenario.cpp sim/src/simulator.cpp sim/src/report.cpp)
 add_library(convoy::sim ALIAS convoy_sim)
 target_include_directories(convoy_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim/include)

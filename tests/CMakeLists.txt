@@ -50,4 +50,19 @@ add_test(NAME cli.sim_run_infinity_json COMMAND convoy-sim run ${PROJECT_SOURCE_
 set_tests_properties(cli.sim_run_infinity_json PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "\"scenario\":\"infinity\",\"controller\":\"convoy\",\"trucks\":3,\"seed\":1")
 
+convoy_test(test_truck_config LABELS unit SOURCES unit/test_truck_config.cpp LIBS convoy::config)
+convoy_test(test_channels LABELS unit SOURCES unit/test_channels.cpp LIBS convoy::runtime Threads::Threads)
+convoy_test(test_histogram LABELS unit SOURCES unit/test_histogram.cpp LIBS convoy::runtime)
+convoy_test(test_mode_machine LABELS unit SOURCES unit/test_mode_machine.cpp LIBS convoy::runtime)
+convoy_test(test_stall_guard LABELS unit SOURCES unit/test_stall_guard.cpp LIBS convoy::runtime)
+
+# convoyd as a process. The soak and the allocation proof carry the label realtime.
+add_executable(test_convoyd integration/test_convoyd.cpp)
+target_link_libraries(test_convoyd PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy_warnings)
+target_compile_definitions(test_convoyd PRIVATE CONVOYD_PATH="$<TARGET_FILE:convoyd>"
+                           CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+add_dependencies(test_convoyd convoyd)
+gtest_discover_tests(test_convoyd TEST_FILTER "Convoyd.*" PROPERTIES LABELS "cli;fault" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(test_convoyd TEST_FILTER "ConvoydRealtime.*" PROPERTIES LABELS "realtime" DISCOVERY_TIMEOUT 60)
+
 add_subdirectory(bench)

@@ -1,0 +1,181 @@
+// convoyd as a process: start-up errors, the stall guard, signals, and (label realtime)
+// the 60 s proof of no allocation and no major page fault after init.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+struct Result {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+std::string tmp(const std::string& name) {
+  const char* dir = std::getenv("TMPDIR");
+  return std::string(dir ? dir : "/tmp") + "/convoyd_test_" + std::to_string(getpid()) + "_" + name;
+}
+
+// Runs convoyd with `args`; with signal_after_s > 0 sends `sig` that long after start.
+Result run_convoyd(std::vector<std::string> args, double signal_after_s = 0.0, int sig = SIGTERM) {
+  const std::string out = tmp("stdout"), err = tmp("stderr");
+  args.insert(args.begin(), CONVOYD_PATH);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fo = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fo, 1);
+    dup2(fe, 2);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  if (signal_after_s > 0.0) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(signal_after_s));
+    kill(pid, sig);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  Result r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream f(path);
+  return nlohmann::json::parse(f);
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const std::string p = tmp(name);
+  std::ofstream(p) << text;
+  return p;
+}
+
+const std::string kConfigDir = CONVOY_CONFIG_DIR;
+
+TEST(Convoyd, BadConfigNamesFileLineAndKeyAndNeverArms) {
+  std::string text = slurp(kConfigDir + "/truck.yaml");
+  const auto at = text.find("stall_ms: 100.0");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 15, "stall_ms: 5000");
+  // The controller file is resolved relative to the truck file: point at the real one.
+  const auto cf = text.find("controller_file: controller.yaml");
+  ASSERT_NE(cf, std::string::npos);
+  text.replace(cf, 32, "controller_file: " + kConfigDir + "/controller.yaml");
+  const std::string path = write_file("bad_truck.yaml", text);
+  const Result r = run_convoyd({"--config", path, "--hal", "mock", "--profile", "1"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(path + ":13: key 'runtime.stall_ms' = 5000 is out of range; allowed [10, 2000] ms"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.out.find("after init"), std::string::npos);  // never reached the run switch
+}
+
+TEST(Convoyd, MissingFilesAndUnknownHalAreStartupErrors) {
+  Result r = run_convoyd({"--config", "/nonexistent/truck.yaml", "--hal", "mock"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/nonexistent/truck.yaml: cannot open truck config"), std::string::npos) << r.err;
+  r = run_convoyd({"--hal", "mock", "--scenario", "/nonexistent/s.yaml"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/nonexistent/s.yaml"), std::string::npos) << r.err;
+  r = run_convoyd({"--hal", "socketcan"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hal 'socketcan': no such HAL in this build"), std::string::npos) << r.err;
+  r = run_convoyd({"--hal", "mock", "--inject-stall", "soon"});
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST(Convoyd, StallGuardStopsTheTruckWhenControlHangs) {
+  const std::string json = tmp("stall.json");
+  const Result r =
+      run_convoyd({"--hal", "mock", "--profile", "4", "--inject-stall", "2:400", "--profile-json", json});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = read_json(json);
+  EXPECT_NE(j["guard_trip"], "none");
+  ASSERT_TRUE(j["guard_trip_s"].is_number());
+  // N = 3 deadlines at 20 ms: the guard acts within ~100 ms of the hang, long before it ends.
+  EXPECT_GT(j["guard_trip_s"].get<double>(), 2.0);
+  EXPECT_LT(j["guard_trip_s"].get<double>(), 2.2);
+  EXPECT_EQ(j["final_mode"], "SAFE_STOP");
+  bool stopped_by_guard = false;
+  for (const auto& m : j["mode_changes"]) stopped_by_guard |= m["to"] == "SAFE_STOP" && m["reason"] == "stall_guard";
+  EXPECT_TRUE(stopped_by_guard);
+  // The truck was driving at ~6 m/s at 2 s; 2 s of 3 m/s^2 braking later it stands.
+  EXPECT_LT(j["vehicle"]["speed"].get<double>(), 0.3);
+  for (const auto& t : j["tasks"]) {
+    if (t["name"] == "control") {
+      EXPECT_GE(t["missed_deadlines"].get<int>(), 3);
+    }
+  }
+}
+
+void expect_clean_signal_stop(int sig, const char* name) {
+  const std::string json = tmp(std::string(name) + ".json");
+  const Result r = run_convoyd({"--hal", "mock", "--profile-json", json}, 2.0, sig);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(std::string("stopped by ") + name), std::string::npos) << r.out;
+  const auto j = read_json(json);
+  EXPECT_EQ(j["stop_signal"], name);
+  EXPECT_GT(j["shutdown_stop_commands"].get<int>(), 0);
+  EXPECT_EQ(j["vehicle"]["last_command_speed"].get<double>(), 0.0);  // the stop reached the motor
+  EXPECT_EQ(j["nonfinite_commands"].get<int>(), 0);
+}
+
+TEST(Convoyd, SigtermStopsTheActuatorsAndExitsZero) { expect_clean_signal_stop(SIGTERM, "SIGTERM"); }
+TEST(Convoyd, SigintStopsTheActuatorsAndExitsZero) { expect_clean_signal_stop(SIGINT, "SIGINT"); }
+
+// The counter must catch an allocation made on the real-time path, end to end.
+TEST(ConvoydRealtime, CounterCatchesADeliberateAllocationInTheControlTask) {
+  const std::string json = tmp("alloc.json");
+  const Result r = run_convoyd({"--hal", "mock", "--profile", "2", "--inject-alloc", "1", "--profile-json", json});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = read_json(json);
+  if (j["allocations_after_init"].is_null()) GTEST_SKIP() << "allocations are not counted in sanitizer builds";
+  EXPECT_TRUE(j["alloc_counter_self_test"].get<bool>());
+  EXPECT_GE(j["allocations_after_init"].get<int>(), 1);
+}
+
+TEST(ConvoydRealtime, SixtySecondsWithoutAllocationOrMajorPageFault) {
+  const std::string json = tmp("soak.json"), log = tmp("soak.csv");
+  const Result r = run_convoyd({"--hal", "mock", "--profile", "60", "--profile-json", json, "--log", log});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = read_json(json);
+  if (j["allocations_after_init"].is_null()) GTEST_SKIP() << "allocations are not counted in sanitizer builds";
+  EXPECT_TRUE(j["alloc_counter_self_test"].get<bool>());
+  EXPECT_EQ(j["allocations_after_init"].get<int>(), 0);
+  EXPECT_EQ(j["major_faults_after_init"].get<int>(), 0);
+  EXPECT_EQ(j["log_dropped"].get<int>(), 0);
+  EXPECT_EQ(j["guard_trip"], "none");
+  // Every control period reached the log: 60 s at 50 Hz, plus the header.
+  int lines = 0;
+  std::ifstream f(log);
+  for (std::string l; std::getline(f, l);) ++lines;
+  EXPECT_GE(lines, 3000);
+}
+
+}  // namespace

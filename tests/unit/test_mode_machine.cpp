@@ -1,0 +1,141 @@
+// The mode state machine driven with injected time.
+#include <gtest/gtest.h>
+
+#include "convoy/runtime/mode_machine.hpp"
+
+namespace {
+
+using convoy::runtime::ModeInputs;
+using convoy::runtime::ModeMachine;
+using convoy::runtime::ModeParams;
+using convoy::runtime::ModeReason;
+using convoy::runtime::RunMode;
+
+// A middle truck with both neighbours, everything healthy.
+ModeInputs healthy(double t) {
+  ModeInputs in;
+  in.t = t;
+  in.ego_fresh = true;
+  in.lead_expected = in.follow_expected = true;
+  in.lead_fresh = in.follow_fresh = true;
+  return in;
+}
+
+TEST(ModeMachine, StartsInInitAndWaitsForNeighbours) {
+  ModeMachine m(ModeParams{});
+  ModeInputs in = healthy(0.0);
+  in.ego_fresh = false;
+  EXPECT_EQ(m.update(in), RunMode::kInit);
+  in.t = 0.02;
+  in.ego_fresh = true;
+  in.lead_fresh = false;
+  EXPECT_EQ(m.update(in), RunMode::kWaitNeighbours);
+  EXPECT_EQ(m.reason(), ModeReason::kEgoUp);
+  in.t = 0.04;
+  in.lead_fresh = true;
+  EXPECT_EQ(m.update(in), RunMode::kConvoy);
+  EXPECT_EQ(m.reason(), ModeReason::kNeighboursUp);
+  EXPECT_DOUBLE_EQ(m.since(), 0.04);
+}
+
+TEST(ModeMachine, ALoneTruckGoesStraightToConvoy) {
+  ModeMachine m(ModeParams{});
+  ModeInputs in;
+  in.t = 0.0;
+  in.ego_fresh = true;  // no neighbours expected
+  EXPECT_EQ(m.update(in), RunMode::kConvoy);
+}
+
+TEST(ModeMachine, NoOdometryWithinTheInitTimeoutIsAFault) {
+  ModeParams p;
+  p.init_timeout_s = 2.0;
+  ModeMachine m(p);
+  ModeInputs in = healthy(10.0);
+  in.ego_fresh = false;
+  EXPECT_EQ(m.update(in), RunMode::kInit);
+  in.t = 11.9;
+  EXPECT_EQ(m.update(in), RunMode::kInit);
+  in.t = 12.1;
+  EXPECT_EQ(m.update(in), RunMode::kFault);
+  EXPECT_EQ(m.reason(), ModeReason::kInitTimeout);
+  in = healthy(13.0);
+  in.reset_request = true;
+  EXPECT_EQ(m.update(in), RunMode::kFault);  // FAULT does not reset
+}
+
+TEST(ModeMachine, NeighbourLossDegradesAndReturnRejoins) {
+  ModeMachine m(ModeParams{});
+  m.update(healthy(0.0));
+  ModeInputs in = healthy(1.0);
+  in.follow_fresh = false;
+  EXPECT_EQ(m.update(in), RunMode::kDegraded);
+  EXPECT_EQ(m.reason(), ModeReason::kFollowerLost);
+  in = healthy(2.0);
+  EXPECT_EQ(m.update(in), RunMode::kConvoy);
+  EXPECT_EQ(m.reason(), ModeReason::kRecovered);
+  in = healthy(3.0);
+  in.lead_fresh = false;
+  EXPECT_EQ(m.update(in), RunMode::kDegraded);
+  EXPECT_EQ(m.reason(), ModeReason::kLeadLost);
+}
+
+TEST(ModeMachine, SafeStopLatchesUntilAnExplicitResetOnceTheCauseIsGone) {
+  ModeMachine m(ModeParams{});
+  m.update(healthy(0.0));
+  ModeInputs in = healthy(1.0);
+  in.guard_tripped = true;
+  EXPECT_EQ(m.update(in), RunMode::kSafeStop);
+  EXPECT_EQ(m.reason(), ModeReason::kStallGuard);
+  // The cause goes away: still latched.
+  for (double t = 1.02; t < 3.0; t += 0.02) EXPECT_EQ(m.update(healthy(t)), RunMode::kSafeStop);
+  // A reset while the guard is still tripped is refused.
+  in = healthy(3.0);
+  in.guard_tripped = true;
+  in.reset_request = true;
+  EXPECT_EQ(m.update(in), RunMode::kSafeStop);
+  // A reset with the cause gone goes back through WAIT_NEIGHBOURS.
+  in.guard_tripped = false;
+  in.t = 3.02;
+  EXPECT_EQ(m.update(in), RunMode::kWaitNeighbours);
+  EXPECT_EQ(m.reason(), ModeReason::kReset);
+  EXPECT_EQ(m.update(healthy(3.04)), RunMode::kConvoy);
+}
+
+TEST(ModeMachine, StaleOdometryAndRepeatedFallbacksLatchSafeStop) {
+  ModeParams p;
+  p.fallbacks_to_stop = 3;
+  {
+    ModeMachine m(p);
+    m.update(healthy(0.0));
+    ModeInputs in = healthy(0.5);
+    in.ego_fresh = false;
+    EXPECT_EQ(m.update(in), RunMode::kSafeStop);
+    EXPECT_EQ(m.reason(), ModeReason::kEgoStale);
+  }
+  ModeMachine m(p);
+  m.update(healthy(0.0));
+  ModeInputs in = healthy(0.02);
+  in.stack_fallback = true;
+  EXPECT_EQ(m.update(in), RunMode::kDegraded);  // one fallback: degraded
+  EXPECT_EQ(m.reason(), ModeReason::kStackFallback);
+  in.t = 0.04;
+  EXPECT_EQ(m.update(in), RunMode::kDegraded);
+  in.t = 0.06;
+  EXPECT_EQ(m.update(in), RunMode::kSafeStop);  // the third in a row latches
+  EXPECT_EQ(m.reason(), ModeReason::kSolverFailures);
+}
+
+TEST(ModeMachine, StopRequestAndHalFault) {
+  ModeMachine m(ModeParams{});
+  m.update(healthy(0.0));
+  ModeInputs in = healthy(1.0);
+  in.stop_request = true;
+  EXPECT_EQ(m.update(in), RunMode::kSafeStop);
+  EXPECT_EQ(m.reason(), ModeReason::kStopRequest);
+  in.hal_fault = true;
+  in.t = 1.1;
+  EXPECT_EQ(m.update(in), RunMode::kFault);  // a fault overrides even SAFE_STOP
+  EXPECT_EQ(m.transitions(), 4u);  // INIT -> WAIT_NEIGHBOURS -> CONVOY in one update, then two
+}
+
+}  // namespace

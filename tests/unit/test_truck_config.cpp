@@ -1,0 +1,75 @@
+// config/truck.yaml: the shipped file loads with its controller file; bad files are
+// refused with file, line, key and allowed range.
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "convoy/config/truck_config.hpp"
+
+using convoy::config::ConfigError;
+using convoy::config::parse_truck_config;
+
+namespace {
+
+const std::string kDir = CONVOY_CONFIG_DIR;
+
+std::string shipped() {
+  std::ifstream f(kDir + "/truck.yaml");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  return text.replace(pos, from.size(), to);
+}
+
+// Parsed as if it were a file in config/, so controller_file resolves.
+std::string error_of(const std::string& text) {
+  try {
+    (void)parse_truck_config(text, kDir + "/edited.yaml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(TruckConfig, ShippedFileLoadsWithItsControllerFile) {
+  const auto c = parse_truck_config(shipped(), kDir + "/truck.yaml");
+  EXPECT_EQ(c.runtime.truck_index, 1);
+  EXPECT_EQ(c.runtime.convoy_size, 1);
+  EXPECT_EQ(c.runtime.stall_missed_deadlines, 3);
+  EXPECT_DOUBLE_EQ(c.runtime.stall_ms, 100.0);
+  EXPECT_EQ(c.controller_file, kDir + "/controller.yaml");
+  EXPECT_DOUBLE_EQ(c.controller.dt, 0.02);  // the controller file was read
+}
+
+TEST(TruckConfig, OutOfRangeValueNamesLineKeyAndRange) {
+  const std::string e = error_of(replaced(shipped(), "stall_missed_deadlines: 3", "stall_missed_deadlines: 0"));
+  EXPECT_NE(e.find("edited.yaml:12: key 'runtime.stall_missed_deadlines' = 0 is out of range; allowed whole "
+                   "numbers in [1, 50]"),
+            std::string::npos)
+      << e;
+}
+
+TEST(TruckConfig, IndexBeyondConvoySizeIsRefused) {
+  const std::string e = error_of(replaced(shipped(), "index: 1 ", "index: 3 "));
+  EXPECT_NE(e.find("key 'truck.index' = 3 exceeds truck.convoy_size = 1"), std::string::npos) << e;
+}
+
+TEST(TruckConfig, UnknownMissingKeysAndMissingControllerFile) {
+  std::string e = error_of(replaced(shipped(), "stop_decel:", "stop_decl:"));
+  EXPECT_NE(e.find("unknown key 'runtime.stop_decl'"), std::string::npos) << e;
+  e = error_of(replaced(shipped(), "  shutdown_stop_s: 0.2", "  # removed"));
+  EXPECT_NE(e.find("missing key 'runtime.shutdown_stop_s'"), std::string::npos) << e;
+  e = error_of(replaced(shipped(), "controller_file: controller.yaml", "controller_file: nope.yaml"));
+  EXPECT_NE(e.find(kDir + "/nope.yaml: cannot open controller config"), std::string::npos) << e;
+  // An error in the controller file names that file.
+  e = error_of(replaced(shipped(), "controller_file: controller.yaml", "controller_file: truck.yaml"));
+  EXPECT_NE(e.find(kDir + "/truck.yaml"), std::string::npos) << e;
+}
+
+}  // namespace
