@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
 project(convoy VERSION 0.1.0 LANGUAGES CXX)
+include(GNUInstallDirs)
 
 # convoy: one real-time executable per truck running the decentralized iLQR convoy
 # controller. Each code folder is one library target; see README.md for the layout.
@@ -44,6 +45,11 @@ add_subdirectory(control)
 add_subdirectory(config)
 add_subdirectory(hal)
 add_subdirectory(app)
+add_subdirectory(systemd)
+
+include(GNUInstallDirs)
+install(FILES config/truck.yaml config/controller.yaml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/convoy)
+install(DIRECTORY config/scenarios DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/convoy)
 
 if(CONVOY_BUILD_TESTS)
   enable_testing()

@@ -40,3 +40,4 @@ pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_executable(convoyd convoyd/convoyd.cpp)
 target_link_libraries(convoyd PRIVATE convoy::runtime convoy::stack convoy::sim convoy::config convoy::hal_mock
                       convoy_alloc_hook CLI11::CLI11 PkgConfig::SYSTEMD Threads::Threads convoy_warnings)
+install(TARGETS convoyd convoy-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

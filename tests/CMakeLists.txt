@@ -65,4 +65,10 @@ add_dependencies(test_convoyd convoyd)
 gtest_discover_tests(test_convoyd TEST_FILTER "Convoyd.*" PROPERTIES LABELS "cli;fault" DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(test_convoyd TEST_FILTER "ConvoydRealtime.*" PROPERTIES LABELS "realtime" DISCOVERY_TIMEOUT 60)
 
+# The unit must pass systemd-analyze verify without a single line of output.
+find_program(SYSTEMD_ANALYZE systemd-analyze REQUIRED)
+add_test(NAME systemd.verify_unit
+         COMMAND sh -c "out=$(${SYSTEMD_ANALYZE} verify ${PROJECT_BINARY_DIR}/systemd/build-tree/convoyd.service 2>&1); rc=$?; printf '%s' \"$out\"; test $rc -eq 0 && test -z \"$out\"")
+set_tests_properties(systemd.verify_unit PROPERTIES LABELS cli)
+
 add_subdirectory(bench)

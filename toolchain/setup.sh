@@ -13,6 +13,9 @@ packages=(
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev         # tests/bench
   coinor-libipopt-dev      # tests: IPOPT as the reference optimiser
+  libboost-dev             # app/runtime: Boost.Lockfree SPSC queue (header-only)
+  libsystemd-dev systemd   # convoyd: sd_notify (READY, WATCHDOG); tests: systemd-analyze verify
+  rt-tests stress-ng jq    # tests/bench/rt_latency.sh: cyclictest, CPU load, reading the JSON
 )
 
 missing=()

@@ -4,10 +4,12 @@
 //
 // Boost has no seqlock. The textbook version copies the payload with plain memcpy and
 // relies on the retry to discard torn copies, which is a data race in C++ (and what
-// ThreadSanitizer rightly reports). Here the payload lives in relaxed atomic words, the
-// sequence number orders them with fences (Boehm, "Can seqlocks get along with
-// programming language memory models?", 2012): race-free by the standard, and the same
-// instructions as memcpy on x86-64 and aarch64.
+// ThreadSanitizer rightly reports). Here the payload lives in atomic words stored with
+// release and loaded with acquire (Boehm, "Can seqlocks get along with programming
+// language memory models?", 2012): a reader that sees any word of a newer write is
+// ordered after that write's odd sequence number, so its re-check fails. No standalone
+// fences, which ThreadSanitizer cannot model; on x86-64 these are plain moves, on
+// aarch64 one stlr/ldar per word (a handful for our payloads).
 #include <array>
 #include <atomic>
 #include <cstdint>
@@ -28,8 +30,7 @@ class Seqlock {
     std::memcpy(w.data(), &value, sizeof(T));
     const std::uint64_t s = seq_.load(std::memory_order_relaxed);
     seq_.store(s + 1, std::memory_order_relaxed);  // odd: write in progress
-    std::atomic_thread_fence(std::memory_order_release);
-    for (std::size_t i = 0; i < kWords; ++i) words_[i].store(w[i], std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kWords; ++i) words_[i].store(w[i], std::memory_order_release);
     seq_.store(s + 2, std::memory_order_release);
   }
 
@@ -43,8 +44,7 @@ class Seqlock {
       const std::uint64_t s0 = seq_.load(std::memory_order_acquire);
       if (s0 == 0) return false;
       if (s0 & 1u) continue;  // a write is in flight
-      for (std::size_t i = 0; i < kWords; ++i) w[i] = words_[i].load(std::memory_order_relaxed);
-      std::atomic_thread_fence(std::memory_order_acquire);
+      for (std::size_t i = 0; i < kWords; ++i) w[i] = words_[i].load(std::memory_order_acquire);
       if (seq_.load(std::memory_order_relaxed) == s0) {
         std::memcpy(static_cast<void*>(&out), w.data(), sizeof(T));  // trivially copyable
         return true;
