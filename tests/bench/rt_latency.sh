@@ -81,9 +81,9 @@ verdict_missed=$([ "$missed" = 0 ] && echo met || echo "NOT met")
 
 {
   echo "wake-up latency [us], ${seconds} s, $( [ "$stress" = 1 ] && echo 'under stress-ng --cpu 2' || echo 'idle machine'), $(nproc) CPUs, $(uname -r)"
-  printf '%-28s %8s %6s %6s %7s %9s\n' "" p50 p99 p99.9 max samples
-  printf '%-28s %8s %6s %6s %7.0f %9s\n' "convoyd control ($policy 80)" "$w50" "$w99" "$w999" "$wmax" "$count"
-  printf '%-28s %8s %6s %6s %7s %9s\n' "cyclictest (FIFO 80, 50 Hz)" "$c50" "$c99" "$c999" "$cmax" "$cn"
+  printf '%-32s %6s %6s %6s %7s %9s\n' "" p50 p99 p99.9 max samples
+  printf '%-32s %6s %6s %6s %7.0f %9s\n' "convoyd control ($policy 80)" "$w50" "$w99" "$w999" "$wmax" "$count"
+  printf '%-32s %6s %6s %6s %7s %9s\n' "cyclictest (FIFO 80, 50 Hz)" "$c50" "$c99" "$c999" "$cmax" "$cn"
   echo "p99.9 ratio control / cyclictest: $ratio (target <= 1.2: $verdict_ratio)"
   echo "control missed deadlines: $missed (target 0: $verdict_missed); cyclictest histogram overflows: ${coverflow:-0}"
   echo "convoyd after init: $allocs heap allocations, $majflt major page faults"

@@ -27,15 +27,18 @@ struct TaskSpec {
 // Priorities follow rate-monotonic order with one exception on purpose: the stall guard
 // is above everything so that a control task spinning at its priority cannot starve the
 // thing that stops the truck. The HAL I/O task sits above control because it is short
-// and its period is shorter. CPU 1 runs the real-time tasks; CPU 0 keeps the kernel's
-// housekeeping, the DDS threads (comms) and the telemetry writer.
+// and its period is shorter. CPU 1 belongs to the control task alone, so it never
+// queues behind another real-time task; the guard and the HAL task share CPU 0 with the
+// kernel's housekeeping, the DDS threads (comms) and the telemetry writer, all of which
+// they preempt. The guard on another CPU than control also keeps watching when the
+// control CPU is wedged.
 // Phases: the HAL task releases first and publishes a fresh ego state; control follows
 // 1 ms later, so it neither queues behind the HAL task nor works on a 5 ms old sample;
 // the guard checks half a HAL period later, away from both.
 inline constexpr std::array<TaskSpec, kTaskCount> kTaskTable{{
-    {TaskId::kGuard, "guard", 5'000'000, 90, 1, 200'000, 2'500'000,
+    {TaskId::kGuard, "guard", 5'000'000, 90, 0, 200'000, 2'500'000,
      "stall guard: checks the control task's heartbeat and latches a controlled stop"},
-    {TaskId::kHalIo, "hal_io", 5'000'000, 85, 1, 1'000'000, 0,
+    {TaskId::kHalIo, "hal_io", 5'000'000, 85, 0, 1'000'000, 0,
      "reads odometry and motor status, publishes the ego state, gates and sends the actuator command"},
     {TaskId::kControl, "control", 0, 80, 1, 10'000'000, 1'000'000,
      "mode machine, per-truck stack step (references, iLQR), actuator command, log record"},
