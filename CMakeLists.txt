@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(convoy VERSION 0.1.0 LANGUAGES CXX)
+project(convoy VERSION 0.1.0 LANGUAGES C CXX)  # C: the code idlc generates
 include(GNUInstallDirs)
 
 # convoy: one real-time executable per truck running the decentralized iLQR convoy
@@ -21,12 +21,13 @@ endif()
 # Warnings for every target of ours, through one interface target. No -march: the same
 # sources build for x86_64 laptops and the aarch64 Jetson (see toolchain/).
 add_library(convoy_warnings INTERFACE)
-target_compile_options(convoy_warnings INTERFACE
+# C++ only: the C that idlc generates is Cyclone's, compiled with its defaults.
+target_compile_options(convoy_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+  -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough>)
 if(CONVOY_WERROR)
-  target_compile_options(convoy_warnings INTERFACE -Werror)
+  target_compile_options(convoy_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Werror>)
 endif()
 
 if(CONVOY_SANITIZE)
@@ -45,6 +46,7 @@ add_subdirectory(control)
 add_subdirectory(config)
 add_subdirectory(hal)
 add_subdirectory(app)
+add_subdirectory(comms)
 add_subdirectory(systemd)
 
 include(GNUInstallDirs)

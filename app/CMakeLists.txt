@@ -38,6 +38,6 @@ target_link_libraries(convoy_alloc_hook PRIVATE convoy_warnings)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_executable(convoyd convoyd/convoyd.cpp)
-target_link_libraries(convoyd PRIVATE convoy::runtime convoy::stack convoy::sim convoy::config convoy::hal_mock
+target_link_libraries(convoyd PRIVATE convoy::runtime convoy::comms convoy::stack convoy::sim convoy::config convoy::hal_mock
                       convoy_alloc_hook CLI11::CLI11 PkgConfig::SYSTEMD Threads::Threads convoy_warnings)
 install(TARGETS convoyd convoy-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

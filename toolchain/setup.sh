@@ -16,6 +16,8 @@ packages=(
   libboost-dev             # app/runtime: Boost.Lockfree SPSC queue (header-only)
   libsystemd-dev systemd   # convoyd: sd_notify (READY, WATCHDOG); tests: systemd-analyze verify
   rt-tests stress-ng jq    # tests/bench/rt_latency.sh: cyclictest, CPU load, reading the JSON
+  cyclonedds-dev cyclonedds-tools  # comms: Cyclone DDS C API, idlc, ddsperf
+  iproute2                 # convoy-launch --netns: namespaces, veth, bridge
 )
 
 missing=()

@@ -30,6 +30,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "convoy/comms/dds_link.hpp"
+#include "convoy/comms/neighbour_table.hpp"
 #include "convoy/config/truck_config.hpp"
 #include "convoy/hal/mock/mock_vehicle.hpp"
 #include "convoy/runtime/alloc_hook.hpp"
@@ -67,6 +69,12 @@ struct Options {
   std::string log_file;
   bool status = false;
   std::uint64_t seed = 1;
+  int truck = 0;                 // > 0 overrides truck.index
+  int convoy_size = 0;           // > 0 overrides truck.convoy_size
+  std::uint32_t convoy_id = 1;
+  std::uint32_t domain = 0;
+  std::string dds_config;        // Cyclone XML file; empty = Cyclone's defaults
+  std::string comms = "dds";     // dds | off
   std::string inject_stall;      // "T:MS"
   double inject_alloc_s = -1.0;  // fault injection: one heap allocation in control at T
 };
@@ -106,8 +114,35 @@ struct PlanSnapshot {
   std::array<control::State, kMaxPlan> x{};
 };
 
+// A neighbour's state as accepted, in our mission clock.
+struct NeighbourIn {
+  stack::NeighbourReport report{};
+  std::int64_t recv_mono_ns = 0;  // when it arrived (our CLOCK_MONOTONIC)
+  double target_speed = 0.0;      // v_t as the neighbour knows it
+  std::uint8_t mode = 0;
+};
+
+struct OwnState {  // what this truck tells its neighbours
+  double sample_t = 0.0;  // mission time of the odometry sample [s]
+  double px = 0, py = 0, yaw = 0, speed = 0, steer = 0, accel = 0, path_s = 0, target_speed = 0;
+  std::uint8_t mode = 0;
+  std::uint32_t faults = 0;
+};
+
+struct TruthSample {
+  double t = 0.0;
+  double px = 0, py = 0, yaw = 0, speed = 0, steer = 0;
+};
+
+struct LeaderIn {  // the station's newest command, for truck 1
+  std::uint8_t kind = 0;
+  double target_speed = 0.0, steer = 0.0;
+  std::int64_t recv_mono_ns = 0;
+};
+
 struct ModeChange {
   double t;
+  std::int64_t t_real_ns;
   RunMode from, to;
   runtime::ModeReason reason;
 };
@@ -116,9 +151,11 @@ constexpr std::size_t kMaxModeChanges = 256;
 struct Shared {
   runtime::Seqlock<EgoSample> ego;
   runtime::Seqlock<CommandSample> command;
-  // Neighbour reports, written by comms (DDS) once it exists; until then no truck has
-  // neighbours to hear and these stay empty.
-  runtime::Seqlock<stack::NeighbourReport> lead, follow;
+  // Neighbours as the comms task last accepted them.
+  runtime::Seqlock<NeighbourIn> lead, follow;
+  runtime::Seqlock<OwnState> own;         // control -> comms: what we publish
+  runtime::Seqlock<TruthSample> truth;    // hal_io -> comms: mock ground truth
+  runtime::Seqlock<LeaderIn> leader_cmd;  // comms -> control (truck 1)
   runtime::SpscRing<LogRecord, 4096> log;
   runtime::TripleBuffer<PlanSnapshot> plan;
 
@@ -134,6 +171,8 @@ struct Shared {
   std::atomic<bool> shutting_down{false};  // stop commands to the actuators
   std::atomic<bool> running{true};         // tasks leave their loops when false
   std::int64_t t0_ns = 0;                  // common start, set before go
+  std::int64_t t0_real_ns = 0;             // CLOCK_REALTIME at t0 (message sample times)
+  std::array<std::int64_t, runtime::kTaskCount> allocations{};  // per task, after init
 
   std::array<ModeChange, kMaxModeChanges> mode_changes{};
   std::atomic<std::size_t> mode_change_count{0};
@@ -158,6 +197,10 @@ struct Setup {
   std::FILE* log = nullptr;
   std::vector<char> log_buffer;
   bool status = false;
+  std::unique_ptr<comms::DdsLink> link;  // null with --comms off
+  std::unique_ptr<comms::NeighbourTable> table;
+  std::uint32_t link_convoy_id = 1;
+  bool publish_truth = false;
 };
 
 double seconds_since(const Shared& sh, std::int64_t t_ns) { return static_cast<double>(t_ns - sh.t0_ns) * 1e-9; }
@@ -167,12 +210,14 @@ void periodic(Shared& sh, TaskId id, std::int64_t period_ns, std::int64_t budget
   runtime::TaskStats& stats = sh.stats[static_cast<std::size_t>(id)];
   // wait() adds one period before the first release.
   runtime::PeriodicRelease rel(sh.t0_ns + runtime::task(id).offset_ns - period_ns, period_ns);
+  const std::int64_t allocs0 = runtime::alloc::thread_count();
   while (sh.running.load(std::memory_order_acquire)) {
     const std::int64_t release = rel.wait(stats);
     const std::int64_t start = now_ns();
     body(release);
     rel.finish(stats, release, start, now_ns(), budget_ns);
   }
+  sh.allocations[static_cast<std::size_t>(id)] = runtime::alloc::thread_count() - allocs0;
 }
 
 void guard_task(Shared& sh, const Setup& su) {
@@ -240,6 +285,8 @@ void hal_task(Shared& sh, Setup& su) {
       ego.read_ns = now_ns();
       sh.ego.store(ego);
     }
+    const auto& tr = su.vehicle->truth();
+    sh.truth.store({su.vehicle->time(), tr.px, tr.py, tr.yaw, tr.v, tr.steer});
 
     CommandSample c;
     const bool have = sh.command.load(c);
@@ -285,6 +332,7 @@ void control_task(Shared& sh, Setup& su) {
   hal::ActuatorCommand last{};
   EgoSample ego;
   bool have_ego = false;
+  double target_speed = 0.0;
   std::array<control::State, kMaxPlan> plan{};
 
   periodic(sh, TaskId::kControl, su.control_period_ns, spec.budget_ns, [&](std::int64_t release) {
@@ -310,12 +358,28 @@ void control_task(Shared& sh, Setup& su) {
     }
     stack::StackInputs in;
     in.ego = ego.odom;
-    stack::NeighbourReport r;
-    if (lead_expected && sh.lead.load(r)) in.lead = r;
-    if (follow_expected && sh.follow.load(r)) in.follow = r;
-    auto fresh = [&](const std::optional<stack::NeighbourReport>& n) {
-      return n && t - n->t_sample <= rp.neighbour_timeout_s;
+    // A neighbour counts while its last sample is younger than the timeout on our own
+    // monotonic clock and DDS has not reported a missed deadline or lost liveliness
+    // for it since.
+    const std::int64_t now_mono = now_ns();
+    const auto timeout_ns = static_cast<std::int64_t>(rp.neighbour_timeout_s * 1e9);
+    auto neighbour = [&](runtime::Seqlock<NeighbourIn>& ch, int index, NeighbourIn& n) {
+      if (!ch.load(n) || now_mono - n.recv_mono_ns > timeout_ns) return false;
+      if (su.link && index >= 1 && index <= comms::kMaxTrucks) {
+        const auto& ev = su.link->events();
+        const auto i = static_cast<std::size_t>(index);
+        if (ev.deadline_missed_ns[i].load(std::memory_order_acquire) > n.recv_mono_ns) return false;
+        if (ev.liveliness_lost_ns[i].load(std::memory_order_acquire) > n.recv_mono_ns) return false;
+      }
+      return true;
     };
+    NeighbourIn lead_in, follow_in;
+    const bool lead_fresh = lead_expected && neighbour(sh.lead, rp.truck_index - 1, lead_in);
+    const bool follow_fresh = follow_expected && neighbour(sh.follow, rp.truck_index + 1, follow_in);
+    if (lead_fresh) in.lead = lead_in.report;
+    if (follow_fresh) in.follow = follow_in.report;
+    LeaderIn cmd_in;
+    const bool command_fresh = leader && sh.leader_cmd.load(cmd_in) && now_mono - cmd_in.recv_mono_ns <= 1'000'000'000;
 
     const std::uint32_t gen = sh.reset_generation.load(std::memory_order_acquire);
     if (gen != reset_seen) {
@@ -327,9 +391,9 @@ void control_task(Shared& sh, Setup& su) {
     mi.ego_fresh = have_ego && t - ego.odom.t <= rp.ego_timeout_s;
     mi.hal_fault = have_ego && ego.faults != 0;
     mi.lead_expected = lead_expected;
-    mi.lead_fresh = fresh(in.lead);
+    mi.lead_fresh = lead_fresh;
     mi.follow_expected = follow_expected;
-    mi.follow_fresh = fresh(in.follow);
+    mi.follow_fresh = follow_fresh;
     mi.stack_fallback = stack_fallback;
     mi.guard_tripped = sh.guard_trip.load(std::memory_order_acquire) != 0;
     mi.stop_request = sh.shutting_down.load(std::memory_order_acquire);
@@ -340,7 +404,10 @@ void control_task(Shared& sh, Setup& su) {
     if (mode != before) {
       const std::size_t k = sh.mode_change_count.load(std::memory_order_relaxed);
       if (k < kMaxModeChanges) {
-        sh.mode_changes[k] = {t, before, mode, machine.reason()};
+        timespec rt{};
+        clock_gettime(CLOCK_REALTIME, &rt);
+        sh.mode_changes[k] = {t, static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec, before, mode,
+                              machine.reason()};
         sh.mode_change_count.store(k + 1, std::memory_order_release);
       }
       if (before == RunMode::kSafeStop) reset_pending = 0;
@@ -358,12 +425,22 @@ void control_task(Shared& sh, Setup& su) {
       case RunMode::kConvoy:
       case RunMode::kDegraded: {
         stop.clear();
-        in.target_speed = leader || su.scenario.path_known_to_followers ? sim::target_speed_at(su.scenario, t)
-                                                                        : su.scenario.target_speed;
-        if (!lead_expected && !leader) in.target_speed = 0.0;
+        // v_t: the station's for truck 1 (else the scenario's); the lead's for the rest,
+        // passed down the convoy.
+        if (leader) {
+          in.target_speed = command_fresh && cmd_in.kind == 0 ? cmd_in.target_speed : sim::target_speed_at(su.scenario, t);
+        } else {
+          in.target_speed = lead_fresh ? lead_in.target_speed : 0.0;
+        }
+        target_speed = in.target_speed;
+        // Follower lost: drop its term (it is absent), slow down and wait for it.
+        if (follow_expected && !follow_fresh) in.target_speed = 0.0;
         out = su.stack->step(in, t);
         stack_fallback = out.mode == stack::Mode::kFallback;
         cmd = out.cmd;
+        if (leader && command_fresh && cmd_in.kind == 1 && mode == RunMode::kConvoy) {
+          cmd = {std::max(0.0, cmd_in.target_speed), cmd_in.steer};  // joystick drives truck 1
+        }
         break;
       }
       case RunMode::kSafeStop:
@@ -373,6 +450,9 @@ void control_task(Shared& sh, Setup& su) {
         break;
     }
     cmd = within_limits(cmd, su.cfg.controller, sh);
+    sh.own.store({ego.odom.t, ego.odom.px, ego.odom.py, ego.odom.yaw, ego.odom.v, ego.steer_measured,
+                  out.accel, out.ego_s, target_speed, static_cast<std::uint8_t>(mode),
+                  (mi.hal_fault ? 1u : 0u) | (mi.guard_tripped ? 2u : 0u)});
     last = cmd;
     sh.command.store({cmd, release});
 
@@ -389,6 +469,78 @@ void control_task(Shared& sh, Setup& su) {
                            out.ego_s, out.d_ref_lead, end - release});
     sh.hb_release_ns.store(release, std::memory_order_release);
     sh.hb_end_ns.store(end, std::memory_order_release);
+  });
+}
+
+// Publishes our state and ground truth, takes the neighbours' samples through the
+// neighbour table into the control task's seqlocks, and the station's command.
+void comms_task(Shared& sh, Setup& su) {
+  const auto& spec = runtime::task(TaskId::kComms);
+  const auto& rp = su.cfg.runtime;
+  const auto self = static_cast<std::uint8_t>(rp.truck_index);
+  const std::uint32_t convoy_id = su.link_convoy_id;
+  std::uint32_t seq = 0;
+  std::uint64_t own_version = 0;
+  std::array<comms::WireState, 16> in{};
+  comms::LeaderCmd cmd;
+  periodic(sh, TaskId::kComms, su.control_period_ns, spec.budget_ns, [&](std::int64_t release) {
+    if (!su.link) return;
+    const std::int64_t real_now = [] {
+      timespec ts{};
+      clock_gettime(CLOCK_REALTIME, &ts);
+      return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+    }();
+    OwnState own;
+    // One message per new control output: a repeated sample would look out of order.
+    if (sh.own.version() != own_version && sh.own.load(own)) {
+      own_version = sh.own.version();
+      comms::WireState w;
+      w.truck = self;
+      w.convoy_id = convoy_id;
+      w.seq = ++seq;
+      w.sample_time_ns = sh.t0_real_ns + static_cast<std::int64_t>(own.sample_t * 1e9);
+      w.px = own.px;
+      w.py = own.py;
+      w.yaw = own.yaw;
+      w.speed = own.speed;
+      w.steer = own.steer;
+      w.accel = own.accel;
+      w.path_s = own.path_s;
+      w.target_speed = own.target_speed;
+      w.mode = own.mode;
+      w.faults = own.faults;
+      (void)su.link->publish(w);
+    }
+    TruthSample tr;
+    if (su.publish_truth && sh.truth.load(tr)) {
+      comms::TruthState ts;
+      ts.truck = self;
+      ts.convoy_id = convoy_id;
+      ts.sample_time_ns = sh.t0_real_ns + static_cast<std::int64_t>(tr.t * 1e9);
+      ts.px = tr.px;
+      ts.py = tr.py;
+      ts.yaw = tr.yaw;
+      ts.speed = tr.speed;
+      ts.steer = tr.steer;
+      ts.mode = sh.mode.load(std::memory_order_relaxed);
+      (void)su.link->publish(ts);
+    }
+    const double t = seconds_since(sh, release);
+    for (int n = su.link->take_states(in.data(), static_cast<int>(in.size())); n > 0;
+         n = su.link->take_states(in.data(), static_cast<int>(in.size()))) {
+      for (int k = 0; k < n; ++k) {
+        const comms::WireState& m = in[static_cast<std::size_t>(k)];
+        const std::int64_t recv = now_ns();
+        if (su.table->offer(m, recv, real_now) != comms::NeighbourTable::Verdict::kAccepted) continue;
+        NeighbourIn ni{comms::to_report(m, t, real_now), recv, m.target_speed, m.mode};
+        (m.truck + 1 == self ? sh.lead : sh.follow).store(ni);
+      }
+    }
+    if (rp.truck_index == 1 && su.link->take_leader_command(cmd) && cmd.convoy_id == convoy_id &&
+        std::isfinite(cmd.target_speed) && std::isfinite(cmd.steer) && cmd.target_speed >= 0.0 &&
+        cmd.target_speed <= 12.0 && std::abs(cmd.steer) <= su.cfg.controller.vehicle.steer_max) {
+      sh.leader_cmd.store({cmd.kind, cmd.target_speed, cmd.steer, now_ns()});
+    }
   });
 }
 
@@ -455,6 +607,12 @@ Setup init(const Options& o) {
   } catch (const sim::ScenarioError& e) {
     throw StartupError{e.what()};
   }
+  if (o.truck > 0) su.cfg.runtime.truck_index = o.truck;
+  if (o.convoy_size > 0) su.cfg.runtime.convoy_size = o.convoy_size;
+  if (su.cfg.runtime.truck_index > su.cfg.runtime.convoy_size) {
+    throw StartupError{"truck " + std::to_string(su.cfg.runtime.truck_index) + " is beyond the convoy size " +
+                       std::to_string(su.cfg.runtime.convoy_size) + " (--truck / --convoy-size / " + o.config_file + ")"};
+  }
   const auto& rp = su.cfg.runtime;
   su.control_period_ns = static_cast<std::int64_t>(std::llround(su.cfg.controller.dt * 1e9));
   if (o.profile_s < 0.0) throw StartupError{"--profile " + std::to_string(o.profile_s) + ": must be >= 0 s"};
@@ -505,6 +663,30 @@ Setup init(const Options& o) {
                          "d_ref_lead,exec_us\n");
   }
   su.status = o.status;
+
+  if (o.comms == "dds") {
+    comms::LinkConfig lc;
+    lc.domain = o.domain;
+    if (!o.dds_config.empty()) {
+      if (!std::ifstream(o.dds_config)) throw StartupError{o.dds_config + ": cannot open the DDS configuration"};
+      lc.config_uri = "file://" + o.dds_config;
+    }
+    lc.convoy_id = o.convoy_id;
+    lc.self = rp.truck_index;
+    lc.deadline_s = 3.0 * su.cfg.controller.dt;
+    lc.write_truth = true;
+    lc.read_leader_command = rp.truck_index == 1;
+    try {
+      su.link = std::make_unique<comms::DdsLink>(lc);
+    } catch (const comms::CommsError& e) {
+      throw StartupError{e.what()};
+    }
+    su.table = std::make_unique<comms::NeighbourTable>(rp.truck_index, rp.convoy_size, o.convoy_id);
+    su.link_convoy_id = o.convoy_id;
+    su.publish_truth = true;
+  } else if (o.comms != "off") {
+    throw StartupError{"--comms '" + o.comms + "': expected dds or off"};
+  }
   return su;
 }
 
@@ -548,6 +730,7 @@ int run(const Options& o) {
         case TaskId::kGuard: guard_task(*sh, su); break;
         case TaskId::kHalIo: hal_task(*sh, su); break;
         case TaskId::kControl: control_task(*sh, su); break;
+        case TaskId::kComms: comms_task(*sh, su); break;
         case TaskId::kTelemetry: telemetry_task(*sh, su); break;
       }
     });
@@ -584,6 +767,11 @@ int run(const Options& o) {
   getrusage(RUSAGE_SELF, &ru0);
   const std::int64_t allocs0 = runtime::alloc::process_count();
   sh->t0_ns = now_ns() + 2'000'000;
+  {
+    timespec rt{};
+    clock_gettime(CLOCK_REALTIME, &rt);
+    sh->t0_real_ns = static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec + 2'000'000;
+  }
   sh->hb_release_ns = sh->t0_ns + runtime::task(TaskId::kControl).offset_ns - su.control_period_ns;
   sh->hb_end_ns = sh->t0_ns + runtime::task(TaskId::kControl).offset_ns;
   g_armed.store(true, std::memory_order_release);
@@ -636,8 +824,14 @@ int run(const Options& o) {
   const std::size_t nchanges = sh->mode_change_count.load();
 
   if (o.profile_s > 0.0 || !o.profile_json.empty()) print_profile_table(stdout, reports, seconds);
-  std::printf("after init: %lld heap allocations (%s), %ld major and %ld minor page faults; memory %s\n",
-              static_cast<long long>(allocs),
+  std::int64_t rt_allocs = 0;
+  for (std::size_t k = 0; k < runtime::kTaskCount; ++k) {
+    const TaskId id = runtime::kTaskTable[k].id;
+    if (id == TaskId::kGuard || id == TaskId::kHalIo || id == TaskId::kControl) rt_allocs += sh->allocations[k];
+  }
+  std::printf("after init: %lld heap allocations on the real-time tasks, %lld in the process (%s), %ld major and %ld "
+              "minor page faults; memory %s\n",
+              static_cast<long long>(rt_allocs), static_cast<long long>(allocs),
               runtime::alloc::available() ? (counter_ok ? "counter self-test passed" : "counter self-test FAILED")
                                           : "not counted in sanitizer builds",
               majflt, minflt, ps.memory_locked ? "locked" : "NOT locked");
@@ -670,11 +864,44 @@ int run(const Options& o) {
     for (std::size_t k = 0; k < nchanges; ++k) {
       const ModeChange& m = sh->mode_changes[k];
       changes.push_back({{"t", m.t},
+                         {"t_real_s", static_cast<double>(m.t_real_ns) * 1e-9},
                          {"from", runtime::to_string(m.from)},
                          {"to", runtime::to_string(m.to)},
                          {"reason", runtime::to_string(m.reason)}});
     }
     j["mode_changes"] = changes;
+    j["truck"] = su.cfg.runtime.truck_index;
+    j["convoy_size"] = su.cfg.runtime.convoy_size;
+    j["t0_real_s"] = static_cast<double>(sh->t0_real_ns) * 1e-9;
+    nlohmann::json per_task = nlohmann::json::object();
+    for (std::size_t k = 0; k < runtime::kTaskCount; ++k) {
+      per_task[std::string(runtime::kTaskTable[k].name)] = sh->allocations[k];
+    }
+    j["allocations_by_task"] = per_task;
+    j["rt_allocations_after_init"] = runtime::alloc::available() ? nlohmann::json(rt_allocs) : nlohmann::json(nullptr);
+    if (su.table) {
+      nlohmann::json rej = nlohmann::json::object();
+      for (std::size_t r = 0; r < comms::kRejectReasons; ++r) {
+        rej[comms::to_string(static_cast<comms::Reject>(r))] = su.table->rejected(static_cast<comms::Reject>(r));
+      }
+      j["rejected"] = rej;
+      const auto& ev = su.link->events();
+      nlohmann::json nb = nlohmann::json::array();
+      for (int idx : {su.cfg.runtime.truck_index - 1, su.cfg.runtime.truck_index + 1}) {
+        if (idx < 1 || idx > su.cfg.runtime.convoy_size) continue;
+        const auto& slot = idx < su.cfg.runtime.truck_index ? su.table->lead() : su.table->follow();
+        const auto i = static_cast<std::size_t>(idx);
+        nb.push_back({{"truck", idx},
+                      {"accepted", slot.accepted},
+                      {"seq_gaps", slot.seq_gaps},
+                      {"restarts", slot.restarts},
+                      {"deadline_missed", ev.deadline_missed[i].load()},
+                      {"liveliness_lost", ev.liveliness_lost[i].load()}});
+      }
+      j["neighbours"] = nb;
+      j["not_neighbour_samples"] = su.table->not_neighbour();
+      j["dds_write_errors"] = su.link->write_errors();
+    }
     j["log_dropped"] = sh->log.dropped();
     j["hal_send_errors"] = sh->hal_send_errors.load();
     j["nonfinite_commands"] = sh->nonfinite_commands.load();
@@ -713,6 +940,12 @@ int main(int argc, char** argv) {
   app.add_option("--seed", o.seed, "mock HAL noise seed")->capture_default_str();
   app.add_option("--inject-stall", o.inject_stall,
                  "fault injection: T:MS stalls the control task once, T s after start, for MS ms");
+  app.add_option("--truck", o.truck, "this truck's place in the convoy (overrides truck.index)");
+  app.add_option("--convoy-size", o.convoy_size, "trucks in the convoy (overrides truck.convoy_size)");
+  app.add_option("--convoy-id", o.convoy_id, "convoy id; also the DDS partition convoy-<id>")->capture_default_str();
+  app.add_option("--domain", o.domain, "DDS domain id")->capture_default_str();
+  app.add_option("--dds-config", o.dds_config, "Cyclone DDS XML (config/dds/loopback.xml, config/dds/mesh.xml)");
+  app.add_option("--comms", o.comms, "neighbour link: dds or off")->capture_default_str();
   app.add_option("--inject-alloc", o.inject_alloc_s,
                  "fault injection: one heap allocation in the control task T s after start");
   try {

@@ -88,7 +88,7 @@ TEST(Convoyd, BadConfigNamesFileLineAndKeyAndNeverArms) {
   ASSERT_NE(cf, std::string::npos);
   text.replace(cf, 32, "controller_file: " + kConfigDir + "/controller.yaml");
   const std::string path = write_file("bad_truck.yaml", text);
-  const Result r = run_convoyd({"--config", path, "--hal", "mock", "--profile", "1"});
+  const Result r = run_convoyd({"--config", path, "--hal", "mock", "--profile", "1", "--comms", "off"});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find(path + ":13: key 'runtime.stall_ms' = 5000 is out of range; allowed [10, 2000] ms"),
             std::string::npos)
@@ -108,12 +108,18 @@ TEST(Convoyd, MissingFilesAndUnknownHalAreStartupErrors) {
   EXPECT_NE(r.err.find("--hal 'socketcan': no such HAL in this build"), std::string::npos) << r.err;
   r = run_convoyd({"--hal", "mock", "--inject-stall", "soon"});
   EXPECT_EQ(r.exit_code, 2);
+  r = run_convoyd({"--hal", "mock", "--truck", "3", "--convoy-size", "2"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("truck 3 is beyond the convoy size 2"), std::string::npos) << r.err;
+  r = run_convoyd({"--hal", "mock", "--dds-config", "/nonexistent/dds.xml"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/nonexistent/dds.xml: cannot open the DDS configuration"), std::string::npos) << r.err;
 }
 
 TEST(Convoyd, StallGuardStopsTheTruckWhenControlHangs) {
   const std::string json = tmp("stall.json");
   const Result r =
-      run_convoyd({"--hal", "mock", "--profile", "4", "--inject-stall", "2:400", "--profile-json", json});
+      run_convoyd({"--hal", "mock", "--profile", "4", "--inject-stall", "2:400", "--profile-json", json, "--comms", "off"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = read_json(json);
   EXPECT_NE(j["guard_trip"], "none");
@@ -136,7 +142,11 @@ TEST(Convoyd, StallGuardStopsTheTruckWhenControlHangs) {
 
 void expect_clean_signal_stop(int sig, const char* name) {
   const std::string json = tmp(std::string(name) + ".json");
-  const Result r = run_convoyd({"--hal", "mock", "--profile-json", json}, 2.0, sig);
+  // With the DDS link up (loopback only), so shutdown also tears down Cyclone cleanly.
+  const std::string domain = sig == SIGINT ? "61" : "62";
+  const Result r = run_convoyd({"--hal", "mock", "--profile-json", json, "--dds-config", kConfigDir + "/dds/loopback.xml",
+                                "--domain", domain},
+                               2.0, sig);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find(std::string("stopped by ") + name), std::string::npos) << r.out;
   const auto j = read_json(json);
@@ -152,22 +162,26 @@ TEST(Convoyd, SigintStopsTheActuatorsAndExitsZero) { expect_clean_signal_stop(SI
 // The counter must catch an allocation made on the real-time path, end to end.
 TEST(ConvoydRealtime, CounterCatchesADeliberateAllocationInTheControlTask) {
   const std::string json = tmp("alloc.json");
-  const Result r = run_convoyd({"--hal", "mock", "--profile", "2", "--inject-alloc", "1", "--profile-json", json});
+  const Result r = run_convoyd({"--hal", "mock", "--profile", "2", "--inject-alloc", "1", "--profile-json", json, "--comms", "off"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = read_json(json);
   if (j["allocations_after_init"].is_null()) GTEST_SKIP() << "allocations are not counted in sanitizer builds";
   EXPECT_TRUE(j["alloc_counter_self_test"].get<bool>());
   EXPECT_GE(j["allocations_after_init"].get<int>(), 1);
+  EXPECT_GE(j["allocations_by_task"]["control"].get<int>(), 1);  // and pinned on the right task
 }
 
 TEST(ConvoydRealtime, SixtySecondsWithoutAllocationOrMajorPageFault) {
   const std::string json = tmp("soak.json"), log = tmp("soak.csv");
-  const Result r = run_convoyd({"--hal", "mock", "--profile", "60", "--profile-json", json, "--log", log});
+  const Result r = run_convoyd({"--hal", "mock", "--profile", "60", "--profile-json", json, "--log", log, "--comms", "off"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = read_json(json);
   if (j["allocations_after_init"].is_null()) GTEST_SKIP() << "allocations are not counted in sanitizer builds";
   EXPECT_TRUE(j["alloc_counter_self_test"].get<bool>());
+  // Without DDS (which allocates inside Cyclone on its own threads) the whole process
+  // allocates nothing after init; the real-time tasks never do (see the launch tests).
   EXPECT_EQ(j["allocations_after_init"].get<int>(), 0);
+  EXPECT_EQ(j["rt_allocations_after_init"].get<int>(), 0);
   EXPECT_EQ(j["major_faults_after_init"].get<int>(), 0);
   EXPECT_EQ(j["log_dropped"].get<int>(), 0);
   EXPECT_EQ(j["guard_trip"], "none");

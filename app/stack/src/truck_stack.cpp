@@ -77,6 +77,7 @@ StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
   out.lead_used = ci.lead.has_value();
   out.follow_used = ci.follow.has_value();
   out.d_ref_lead = controller_.references().d_ref_lead;
+  out.accel = std::isfinite(co.u(control::kAccel)) ? co.u(control::kAccel) : 0.0;
   if (std::isfinite(co.ego_s)) {
     ego_s_ = co.ego_s;
     out.ego_s = co.ego_s;

@@ -8,8 +8,8 @@
 
 namespace convoy::runtime {
 
-enum class TaskId : std::uint8_t { kGuard, kHalIo, kControl, kTelemetry };
-inline constexpr std::size_t kTaskCount = 4;
+enum class TaskId : std::uint8_t { kGuard, kHalIo, kControl, kComms, kTelemetry };
+inline constexpr std::size_t kTaskCount = 5;
 
 struct TaskSpec {
   TaskId id;
@@ -42,6 +42,8 @@ inline constexpr std::array<TaskSpec, kTaskCount> kTaskTable{{
      "reads odometry and motor status, publishes the ego state, gates and sends the actuator command"},
     {TaskId::kControl, "control", 0, 80, 1, 10'000'000, 1'000'000,
      "mode machine, per-truck stack step (references, iLQR), actuator command, log record"},
+    {TaskId::kComms, "comms", 0, 60, 0, 5'000'000, 3'000'000,
+     "publishes this truck's state, takes the neighbours' into the neighbour table (DDS; allocates inside Cyclone)"},
     {TaskId::kTelemetry, "telemetry", 100'000'000, 0, -1, 0, 50'000'000,
      "drains log records to the log file, systemd watchdog"},
 }};

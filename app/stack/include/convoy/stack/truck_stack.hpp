@@ -50,6 +50,7 @@ struct StackOutputs {
   int iterations = 0;
   double ego_s = 0.0;          // arc length on this truck's path [m]
   double d_ref_lead = 0.0;     // [m], 0 without a lead
+  double accel = 0.0;          // commanded acceleration this period [m/s^2]
   bool lead_used = false;
   bool follow_used = false;
 };

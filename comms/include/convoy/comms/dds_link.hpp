@@ -1,0 +1,96 @@
+#pragma once
+// The only door to Cyclone DDS (C API). Nothing outside comms/ includes a DDS header.
+//
+// Topics: "convoy_state" (NeighbourState, every truck writes its own instance),
+// "convoy_leader_command" (LeaderCommand, the station writes, truck 1 reads),
+// "convoy_sim_truth" (SimTruth, mock-HAL trucks write, the launcher's checker reads).
+// QoS for the state stream: best effort, KEEP_LAST 1, a deadline, automatic liveliness
+// with a lease, all in the partition "convoy-<id>" so two convoys on one network never
+// hear each other. Init-time construction throws CommsError; the per-period calls
+// return status and never throw.
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "convoy/comms/neighbour_table.hpp"
+
+namespace convoy::comms {
+
+class CommsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LinkConfig {
+  std::uint32_t domain = 0;
+  std::string config_uri;        // Cyclone XML: "file:///..." or inline XML; empty = Cyclone's default
+  std::uint32_t convoy_id = 1;
+  int self = 1;                  // our index (1-based); 0 = an observer (station, checker)
+  double deadline_s = 0.06;      // DDS deadline on the state stream [s]
+  double lease_s = 0.5;          // liveliness lease [s]
+  bool write_state = true;
+  bool read_state = true;
+  bool write_truth = false;
+  bool read_truth = false;
+  bool read_leader_command = false;
+  bool write_leader_command = false;
+};
+
+struct TruthState {
+  std::uint8_t truck = 0;
+  std::uint32_t convoy_id = 0;
+  std::int64_t sample_time_ns = 0;
+  double px = 0, py = 0, yaw = 0, speed = 0, steer = 0;
+  std::uint8_t mode = 0;
+};
+
+struct LeaderCmd {
+  std::uint32_t convoy_id = 0;
+  std::uint32_t seq = 0;
+  std::int64_t sample_time_ns = 0;
+  std::uint8_t kind = 0;  // 0 target speed (+ waypoints), 1 joystick
+  double target_speed = 0.0;
+  double steer = 0.0;
+  std::vector<std::pair<double, double>> waypoints;  // mission frame [m]
+};
+
+// Events the DDS listeners report, per truck index (1..kMaxTrucks).
+inline constexpr int kMaxTrucks = 64;
+struct LinkEvents {
+  std::array<std::atomic<std::int64_t>, kMaxTrucks + 1> deadline_missed_ns{};  // CLOCK_MONOTONIC of the last miss
+  std::array<std::atomic<std::uint32_t>, kMaxTrucks + 1> deadline_missed{};
+  std::array<std::atomic<std::int64_t>, kMaxTrucks + 1> liveliness_lost_ns{};
+  std::array<std::atomic<std::uint32_t>, kMaxTrucks + 1> liveliness_lost{};
+};
+
+class DdsLink {
+ public:
+  explicit DdsLink(const LinkConfig& c);
+  ~DdsLink();
+  DdsLink(const DdsLink&) = delete;
+  DdsLink& operator=(const DdsLink&) = delete;
+
+  [[nodiscard]] bool publish(const WireState& s);
+  [[nodiscard]] bool publish(const TruthState& s);
+  [[nodiscard]] bool publish(const LeaderCmd& c);
+
+  // Takes up to `max` new samples into `out`; returns how many (no allocation for the
+  // fixed-size types).
+  int take_states(WireState* out, int max);
+  int take_truth(TruthState* out, int max);
+  // The newest leader command, if one arrived.
+  bool take_leader_command(LeaderCmd& out);
+
+  [[nodiscard]] const LinkEvents& events() const;
+  [[nodiscard]] std::uint64_t write_errors() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace convoy::comms

@@ -1,0 +1,103 @@
+#pragma once
+// The receive side of the neighbour link, without DDS: every incoming neighbour state
+// is validated here and either accepted into the table or rejected with a reason, and
+// every rejection is counted. Pure and allocation-free, so it is unit-tested and fuzzed
+// on its own (tests/fuzz/fuzz_neighbour.cpp); comms/src/dds_link.cpp feeds it.
+#include <array>
+#include <cstdint>
+#include <optional>
+
+#include "convoy/stack/neighbour_report.hpp"
+
+namespace convoy::comms {
+
+// The wire message (comms/idl/convoy.idl NeighbourState), field for field.
+struct WireState {
+  std::uint8_t truck = 0;
+  std::uint32_t convoy_id = 0;
+  std::uint32_t seq = 0;
+  std::int64_t sample_time_ns = 0;  // sender's CLOCK_REALTIME
+  double px = 0, py = 0, yaw = 0, speed = 0, steer = 0, accel = 0, path_s = 0, target_speed = 0;
+  std::uint8_t mode = 0;
+  std::uint32_t faults = 0;
+};
+
+enum class Reject : std::uint8_t {
+  kForeignConvoy,  // convoy_id is not ours
+  kOwnIndex,       // another sender claims our own index
+  kBadIndex,       // index 0 or beyond the convoy
+  kNonFinite,      // NaN/Inf in any number
+  kSpeed,          // speed outside [0, max_speed]
+  kAccel,          // |accel| above max_accel
+  kSteer,          // |steer| above max_steer
+  kPositionJump,   // moved farther than max_speed allows in the elapsed sample time
+  kDuplicate,      // same sequence number again
+  kOutOfOrder,     // older sequence number and older sample
+  kStale,          // older than max_age on arrival
+  kFuture,         // sample time ahead of our clock by more than max_future
+  kCount
+};
+inline constexpr std::size_t kRejectReasons = static_cast<std::size_t>(Reject::kCount);
+[[nodiscard]] const char* to_string(Reject r);
+
+struct Plausibility {
+  double max_speed = 12.0;      // [m/s]
+  double max_accel = 20.0;      // [m/s^2]
+  double max_steer = 0.8;       // [rad]
+  double jump_margin_m = 0.5;   // allowed beyond max_speed * elapsed [m]
+  double max_age_s = 1.0;       // [s]
+  double max_future_s = 0.2;    // [s] clock offset tolerated between trucks
+};
+
+// One neighbour as last accepted.
+struct NeighbourSlot {
+  bool valid = false;
+  WireState last{};
+  std::int64_t recv_mono_ns = 0;  // our CLOCK_MONOTONIC when it arrived
+  std::uint64_t accepted = 0;
+  std::uint64_t seq_gaps = 0;     // samples lost on the way (accepted anyway)
+  std::uint64_t restarts = 0;     // the sender's sequence restarted (it rebooted)
+};
+
+class NeighbourTable {
+ public:
+  NeighbourTable(int self_index, int convoy_size, std::uint32_t convoy_id, const Plausibility& p = {});
+
+  enum class Verdict : std::uint8_t { kAccepted, kRejected, kNotNeighbour };
+  // Offers one sample that arrived at recv_mono_ns (CLOCK_MONOTONIC) while our
+  // CLOCK_REALTIME read now_real_ns. On rejection `why` says why.
+  Verdict offer(const WireState& m, std::int64_t recv_mono_ns, std::int64_t now_real_ns, Reject* why = nullptr);
+
+  [[nodiscard]] const NeighbourSlot& lead() const { return slots_[0]; }
+  [[nodiscard]] const NeighbourSlot& follow() const { return slots_[1]; }
+  [[nodiscard]] bool has_lead() const { return self_ > 1; }
+  [[nodiscard]] bool has_follow() const { return self_ < size_; }
+  // Receive-side staleness with our monotonic clock.
+  [[nodiscard]] static bool fresh(const NeighbourSlot& s, std::int64_t now_mono_ns, std::int64_t timeout_ns) {
+    return s.valid && now_mono_ns - s.recv_mono_ns <= timeout_ns;
+  }
+
+  [[nodiscard]] std::uint64_t rejected(Reject r) const { return rejected_[static_cast<std::size_t>(r)]; }
+  [[nodiscard]] std::uint64_t rejected_total() const;
+  [[nodiscard]] std::uint64_t not_neighbour() const { return not_neighbour_; }
+
+ private:
+  Verdict reject(Reject r, Reject* why) {
+    ++rejected_[static_cast<std::size_t>(r)];
+    if (why) *why = r;
+    return Verdict::kRejected;
+  }
+
+  int self_, size_;
+  std::uint32_t convoy_id_;
+  Plausibility p_;
+  std::array<NeighbourSlot, 2> slots_{};  // [0] = truck self-1, [1] = truck self+1
+  std::array<std::uint64_t, kRejectReasons> rejected_{};
+  std::uint64_t not_neighbour_ = 0;
+};
+
+// The report the stack takes, with the sample time moved into the receiver's mission
+// clock: t_sample = t_now - age, where age comes from the synchronised realtime clocks.
+[[nodiscard]] stack::NeighbourReport to_report(const WireState& m, double t_now, std::int64_t now_real_ns);
+
+}  // namespace convoy::comms

@@ -1,0 +1,100 @@
+#include "convoy/comms/neighbour_table.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace convoy::comms {
+
+const char* to_string(Reject r) {
+  switch (r) {
+    case Reject::kForeignConvoy: return "foreign_convoy";
+    case Reject::kOwnIndex: return "own_index";
+    case Reject::kBadIndex: return "bad_index";
+    case Reject::kNonFinite: return "non_finite";
+    case Reject::kSpeed: return "implausible_speed";
+    case Reject::kAccel: return "implausible_accel";
+    case Reject::kSteer: return "implausible_steer";
+    case Reject::kPositionJump: return "position_jump";
+    case Reject::kDuplicate: return "duplicate";
+    case Reject::kOutOfOrder: return "out_of_order";
+    case Reject::kStale: return "stale";
+    case Reject::kFuture: return "future";
+    case Reject::kCount: break;
+  }
+  return "unknown";
+}
+
+NeighbourTable::NeighbourTable(int self_index, int convoy_size, std::uint32_t convoy_id, const Plausibility& p)
+    : self_(self_index), size_(convoy_size), convoy_id_(convoy_id), p_(p) {}
+
+std::uint64_t NeighbourTable::rejected_total() const {
+  std::uint64_t n = 0;
+  for (auto c : rejected_) n += c;
+  return n;
+}
+
+NeighbourTable::Verdict NeighbourTable::offer(const WireState& m, std::int64_t recv_mono_ns, std::int64_t now_real_ns,
+                                              Reject* why) {
+  if (m.convoy_id != convoy_id_) return reject(Reject::kForeignConvoy, why);
+  if (m.truck == self_) return reject(Reject::kOwnIndex, why);
+  if (m.truck == 0 || m.truck > size_) return reject(Reject::kBadIndex, why);
+  NeighbourSlot* slot = nullptr;
+  if (m.truck + 1 == self_) slot = &slots_[0];
+  if (m.truck == self_ + 1) slot = &slots_[1];
+  if (!slot) {
+    ++not_neighbour_;
+    return Verdict::kNotNeighbour;
+  }
+  const double nums[] = {m.px, m.py, m.yaw, m.speed, m.steer, m.accel, m.path_s, m.target_speed};
+  for (double v : nums) {
+    if (!std::isfinite(v)) return reject(Reject::kNonFinite, why);
+  }
+  if (m.speed < -0.1 || m.speed > p_.max_speed || m.target_speed < 0.0 || m.target_speed > p_.max_speed) {
+    return reject(Reject::kSpeed, why);
+  }
+  if (std::abs(m.accel) > p_.max_accel) return reject(Reject::kAccel, why);
+  if (std::abs(m.steer) > p_.max_steer) return reject(Reject::kSteer, why);
+  const double age = static_cast<double>(now_real_ns - m.sample_time_ns) * 1e-9;
+  if (age > p_.max_age_s) return reject(Reject::kStale, why);
+  if (age < -p_.max_future_s) return reject(Reject::kFuture, why);
+
+  if (slot->valid) {
+    const WireState& last = slot->last;
+    const bool newer_sample = m.sample_time_ns > last.sample_time_ns;
+    if (m.seq == last.seq) return reject(Reject::kDuplicate, why);
+    if (m.seq < last.seq) {
+      // A smaller sequence number with a newer sample is the sender restarting.
+      if (!newer_sample) return reject(Reject::kOutOfOrder, why);
+      ++slot->restarts;
+    } else if (!newer_sample) {
+      return reject(Reject::kOutOfOrder, why);
+    } else if (m.seq > last.seq + 1) {
+      slot->seq_gaps += m.seq - last.seq - 1;
+    }
+    const double dt = static_cast<double>(m.sample_time_ns - last.sample_time_ns) * 1e-9;
+    // Only against a recent sample: after a long silence the truck may be anywhere.
+    if (dt < 2.0 && m.seq > last.seq) {
+      const double moved = std::hypot(m.px - last.px, m.py - last.py);
+      if (moved > p_.max_speed * dt + p_.jump_margin_m) return reject(Reject::kPositionJump, why);
+    }
+  }
+  slot->valid = true;
+  slot->last = m;
+  slot->recv_mono_ns = recv_mono_ns;
+  ++slot->accepted;
+  return Verdict::kAccepted;
+}
+
+stack::NeighbourReport to_report(const WireState& m, double t_now, std::int64_t now_real_ns) {
+  const double age = std::max(0.0, static_cast<double>(now_real_ns - m.sample_time_ns) * 1e-9);
+  stack::NeighbourReport r;
+  r.t_sample = t_now - age;
+  r.px = m.px;
+  r.py = m.py;
+  r.yaw = m.yaw;
+  r.v = std::max(0.0, m.speed);
+  r.steer = m.steer;
+  return r;
+}
+
+}  // namespace convoy::comms
