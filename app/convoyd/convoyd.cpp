@@ -320,7 +320,7 @@ void control_task(Shared& sh, Setup& su) {
   mp.init_timeout_s = rp.init_timeout_s;
   mp.fallbacks_to_stop = rp.fallbacks_to_stop;
   runtime::ModeMachine machine(mp);
-  runtime::ControlledStop stop;
+  runtime::ControlledStop stop, lead_stop;
   const bool lead_expected = rp.truck_index > 1;
   const bool follow_expected = rp.truck_index < rp.convoy_size;
   const bool leader = rp.truck_index == 1;
@@ -424,7 +424,7 @@ void control_task(Shared& sh, Setup& su) {
         break;  // hold still
       case RunMode::kConvoy:
       case RunMode::kDegraded: {
-        stop.clear();
+        if (!(lead_expected && !lead_fresh)) lead_stop.clear();
         // v_t: the station's for truck 1 (else the scenario's); the lead's for the rest,
         // passed down the convoy.
         if (leader) {
@@ -438,6 +438,12 @@ void control_task(Shared& sh, Setup& su) {
         out = su.stack->step(in, t);
         stack_fallback = out.mode == stack::Mode::kFallback;
         cmd = out.cmd;
+        // Lead lost: we no longer know where it is. Stop at the deceleration limit, the
+        // stack still steering along the path.
+        if (lead_expected && !lead_fresh) {
+          if (!lead_stop.active()) lead_stop.start(ego.speed_measured, cmd.steer, -su.cfg.controller.vehicle.accel_min);
+          cmd.speed = std::min(cmd.speed, lead_stop.next(dt).speed);
+        }
         if (leader && command_fresh && cmd_in.kind == 1 && mode == RunMode::kConvoy) {
           cmd = {std::max(0.0, cmd_in.target_speed), cmd_in.steer};  // joystick drives truck 1
         }
@@ -445,6 +451,7 @@ void control_task(Shared& sh, Setup& su) {
       }
       case RunMode::kSafeStop:
       case RunMode::kFault:
+        lead_stop.clear();
         if (!stop.active()) stop.start(ego.speed_measured, last.steer, rp.stop_decel);
         cmd = stop.next(dt);
         break;
