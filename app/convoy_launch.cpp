@@ -231,7 +231,10 @@ int main(int argc, char** argv) {
 
   const auto tag_num = static_cast<unsigned>(getpid()) % 10000u;
   const std::string tag = "cv" + std::to_string(tag_num);
-  const std::uint32_t domain = 10 + static_cast<std::uint32_t>(getpid()) % 200u;
+  // A domain and a convoy id (hence partition) of its own per run: two runs on one host
+  // never hear each other even when their domain ids happen to match.
+  const std::uint32_t domain = 100 + static_cast<std::uint32_t>(getpid()) % 130u;
+  const std::uint32_t convoy_id = 1000 + static_cast<std::uint32_t>(getpid()) % 1'000'000u;
   if (out_dir.empty()) {
     out_dir = (std::filesystem::temp_directory_path() / ("convoy-launch-" + std::to_string(getpid()))).string();
   }
@@ -276,6 +279,7 @@ int main(int argc, char** argv) {
       if (netns) a = {"ip", "netns", "exec", nets->ns(i)};
       a.insert(a.end(), {convoyd, "--hal", "mock", "--config", config_file, "--scenario", scenario_file, "--truck",
                          std::to_string(i), "--convoy-size", std::to_string(L), "--domain", std::to_string(domain),
+                         "--convoy-id", std::to_string(convoy_id),
                          "--dds-config", dds_config, "--profile-json", t.json});
       std::fprintf(log, "+ truck %d:", i);
       for (const auto& s : a) std::fprintf(log, " %s", s.c_str());
@@ -301,6 +305,7 @@ int main(int argc, char** argv) {
     lc.domain = domain;
     lc.config_uri = "file://" + dds_config;
     lc.self = 0;
+    lc.convoy_id = convoy_id;
     lc.write_state = false;
     lc.read_state = false;
     lc.read_truth = true;
@@ -362,7 +367,7 @@ int main(int argc, char** argv) {
       if (t >= next_cmd) {
         next_cmd = t + 0.5;
         comms::LeaderCmd c;
-        c.convoy_id = 1;
+        c.convoy_id = convoy_id;
         c.seq = ++cmd_seq;
         c.sample_time_ns = real_ns();
         c.kind = 0;
@@ -527,6 +532,7 @@ int main(int argc, char** argv) {
               {"duration_s", duration},
               {"netns", netns},
               {"domain", domain},
+              {"convoy_id", convoy_id},
               {"collisions", collisions},
               {"collision_log", collision_log},
               {"min_gap_m", min_gap < 1e299 ? nlohmann::json(min_gap) : nlohmann::json(nullptr)},

@@ -55,6 +55,7 @@ convoy_test(test_channels LABELS unit SOURCES unit/test_channels.cpp LIBS convoy
 convoy_test(test_histogram LABELS unit SOURCES unit/test_histogram.cpp LIBS convoy::runtime)
 convoy_test(test_mode_machine LABELS unit SOURCES unit/test_mode_machine.cpp LIBS convoy::runtime)
 convoy_test(test_stall_guard LABELS unit SOURCES unit/test_stall_guard.cpp LIBS convoy::runtime)
+convoy_test(test_neighbour_table LABELS unit SOURCES unit/test_neighbour_table.cpp LIBS convoy::neighbours)
 
 # convoyd as a process. The soak and the allocation proof carry the label realtime.
 add_executable(test_convoyd integration/test_convoyd.cpp)
@@ -64,6 +65,13 @@ target_compile_definitions(test_convoyd PRIVATE CONVOYD_PATH="$<TARGET_FILE:conv
 add_dependencies(test_convoyd convoyd)
 gtest_discover_tests(test_convoyd TEST_FILTER "Convoyd.*" PROPERTIES LABELS "cli;fault" DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(test_convoyd TEST_FILTER "ConvoydRealtime.*" PROPERTIES LABELS "realtime" DISCOVERY_TIMEOUT 60)
+
+# The multi-process convoy (Cyclone DDS between real processes). Label launch.
+add_executable(test_launch integration/test_launch.cpp)
+target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy_warnings)
+target_compile_definitions(test_launch PRIVATE CONVOY_LAUNCH_PATH="$<TARGET_FILE:convoy-launch>")
+add_dependencies(test_launch convoy-launch)
+gtest_discover_tests(test_launch PROPERTIES LABELS "launch" DISCOVERY_TIMEOUT 60)
 
 # The unit must pass systemd-analyze verify without a single line of output.
 find_program(SYSTEMD_ANALYZE systemd-analyze REQUIRED)

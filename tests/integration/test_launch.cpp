@@ -1,0 +1,109 @@
+// A real multi-process convoy: convoy-launch starts L convoyd over Cyclone DDS and
+// checks the convoy from sim truth. Loopback by default; the cut test uses network
+// namespaces the launcher creates (root).
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+nlohmann::json launch(const std::string& args) {
+  const std::string cmd = std::string(CONVOY_LAUNCH_PATH) + " --json " + args + " 2>&1";
+  std::FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = pclose(p);
+  EXPECT_EQ(WEXITSTATUS(status), 0) << out;
+  const auto brace = out.rfind("\n{");
+  const std::string line = out.substr(brace == std::string::npos ? 0 : brace + 1);
+  try {
+    return nlohmann::json::parse(line);
+  } catch (const std::exception&) {
+    ADD_FAILURE() << "no JSON in: " << out;
+    return {};
+  }
+}
+
+const nlohmann::json* first_change(const nlohmann::json& r, int truck, const std::string& to, double after) {
+  for (const auto& m : r["mode_changes"]) {
+    if (m["truck"] == truck && m["to"] == to && m["t"].get<double>() >= after) return &m;
+  }
+  return nullptr;
+}
+
+void expect_clean(const nlohmann::json& r) {
+  for (const auto& t : r["per_truck"]) {
+    if (t["killed"].get<bool>()) continue;
+    EXPECT_TRUE(t["clean_exit"].get<bool>()) << t.dump();
+    // The real-time tasks allocate nothing, DDS or not (Cyclone allocates on its own threads).
+    if (!t["rt_allocations_after_init"].is_null()) {
+      EXPECT_EQ(t["rt_allocations_after_init"].get<int>(), 0) << t.dump();
+    }
+  }
+}
+
+TEST(Launch, ThreeTrucksOnTheInfinityLoopFor30sWithoutCollision) {
+  const auto r = launch("--trucks 3 --duration 30");
+  ASSERT_TRUE(r.is_object());
+  EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
+  ASSERT_TRUE(r["min_gap_m"].is_number());
+  EXPECT_GT(r["min_gap_m"].get<double>(), 0.5);
+  ASSERT_TRUE(r["em2_mean"].is_number());
+  EXPECT_LT(r["em2_mean"].get<double>(), 1.0);  // holding the gap, start-up included
+  for (int t = 1; t <= 3; ++t) EXPECT_NE(first_change(r, t, "CONVOY", 0.0), nullptr) << "truck " << t;
+  int rejected = 0;
+  for (const auto& [reason, n] : r["rejected"].items()) rejected += n.get<int>();
+  EXPECT_EQ(rejected, 0) << r["rejected"].dump();
+  expect_clean(r);
+}
+
+TEST(Launch, MiddleTruckDiesItsNeighboursDetectAndStop) {
+  const auto r = launch("--trucks 3 --duration 16 --kill 2@10");
+  ASSERT_TRUE(r.is_object());
+  const double three_deadlines = 3.0 * r["deadline_ms"].get<double>();
+  int detected = 0;
+  for (const auto& s : r["stale_detect_ms"]) {
+    ASSERT_TRUE(s["ms"].is_number()) << s.dump();
+    EXPECT_LE(s["ms"].get<double>(), three_deadlines) << s.dump();
+    ++detected;
+  }
+  EXPECT_EQ(detected, 2);  // trucks 1 and 3
+  const auto* lead_lost = first_change(r, 3, "DEGRADED", 10.0);
+  ASSERT_NE(lead_lost, nullptr);
+  EXPECT_EQ((*lead_lost)["reason"], "lead_lost");
+  const auto* follower_lost = first_change(r, 1, "DEGRADED", 10.0);
+  ASSERT_NE(follower_lost, nullptr);
+  EXPECT_EQ((*follower_lost)["reason"], "follower_lost");
+  EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
+  for (const auto& t : r["per_truck"]) {
+    if (t["truck"] == 2) continue;
+    EXPECT_LT(t["final_speed"].get<double>(), 0.3) << t.dump();  // both stopped within 6 s
+  }
+  expect_clean(r);
+}
+
+TEST(Launch, NetnsCutDegradesThenRejoins) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  const auto r = launch("--trucks 3 --duration 22 --netns --cut 3@10-15");
+  ASSERT_TRUE(r.is_object());
+  EXPECT_TRUE(r["netns"].get<bool>());
+  for (int t : {2, 3}) {
+    const auto* down = first_change(r, t, "DEGRADED", 10.0);
+    ASSERT_NE(down, nullptr) << "truck " << t;
+    EXPECT_LT((*down)["t"].get<double>(), 11.0);
+    const auto* back = first_change(r, t, "CONVOY", (*down)["t"].get<double>());
+    ASSERT_NE(back, nullptr) << "truck " << t << " never rejoined";
+    EXPECT_GT((*back)["t"].get<double>(), 15.0);
+    EXPECT_EQ((*back)["reason"], "recovered");
+  }
+  EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
+  expect_clean(r);
+}
+
+}  // namespace

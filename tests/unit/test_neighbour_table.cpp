@@ -1,0 +1,131 @@
+// The neighbour table: every rejection reason, sequence handling, receive-side staleness.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "convoy/comms/neighbour_table.hpp"
+
+namespace {
+
+using convoy::comms::NeighbourTable;
+using convoy::comms::Reject;
+using convoy::comms::WireState;
+using Verdict = NeighbourTable::Verdict;
+
+constexpr std::int64_t kMs = 1'000'000;
+constexpr std::int64_t kT0 = 1'700'000'000'000'000'000;  // a realtime clock reading [ns]
+
+// Truck 1 (our lead, we are truck 2 of 3) driving along x at 5 m/s, sampled every 20 ms.
+WireState lead_at(std::uint32_t seq) {
+  WireState m;
+  m.truck = 1;
+  m.convoy_id = 7;
+  m.seq = seq;
+  m.sample_time_ns = kT0 + static_cast<std::int64_t>(seq) * 20 * kMs;
+  m.px = 0.1 * seq;
+  m.speed = 5.0;
+  m.target_speed = 5.0;
+  return m;
+}
+std::int64_t arrival(const WireState& m) { return m.sample_time_ns + 5 * kMs; }  // 5 ms on the way
+
+class Table : public ::testing::Test {
+ protected:
+  NeighbourTable table{2, 3, 7};
+  Verdict offer(const WireState& m, Reject* why = nullptr) { return table.offer(m, arrival(m), arrival(m), why); }
+};
+
+TEST_F(Table, AcceptsAStreamAndCountsGapsWithoutRejecting) {
+  for (std::uint32_t k = 1; k <= 10; ++k) EXPECT_EQ(offer(lead_at(k)), Verdict::kAccepted);
+  EXPECT_EQ(offer(lead_at(14)), Verdict::kAccepted);  // 11..13 lost on the way
+  EXPECT_EQ(table.lead().seq_gaps, 3u);
+  EXPECT_EQ(table.lead().accepted, 11u);
+  EXPECT_EQ(table.rejected_total(), 0u);
+  EXPECT_FALSE(table.follow().valid);
+}
+
+TEST_F(Table, RejectsEachImplausibleOrForeignSampleByReason) {
+  ASSERT_EQ(offer(lead_at(1)), Verdict::kAccepted);
+  struct Case {
+    Reject reason;
+    void (*edit)(WireState&);
+  };
+  const Case cases[] = {
+      {Reject::kForeignConvoy, [](WireState& m) { m.convoy_id = 8; }},
+      {Reject::kOwnIndex, [](WireState& m) { m.truck = 2; }},
+      {Reject::kBadIndex, [](WireState& m) { m.truck = 0; }},
+      {Reject::kBadIndex, [](WireState& m) { m.truck = 4; }},
+      {Reject::kNonFinite, [](WireState& m) { m.py = std::numeric_limits<double>::quiet_NaN(); }},
+      {Reject::kNonFinite, [](WireState& m) { m.path_s = std::numeric_limits<double>::infinity(); }},
+      {Reject::kSpeed, [](WireState& m) { m.speed = 40.0; }},
+      {Reject::kSpeed, [](WireState& m) { m.target_speed = -1.0; }},
+      {Reject::kAccel, [](WireState& m) { m.accel = 50.0; }},
+      {Reject::kSteer, [](WireState& m) { m.steer = 1.5; }},
+      {Reject::kPositionJump, [](WireState& m) { m.px += 5.0; }},  // 5 m in 20 ms
+      {Reject::kStale, [](WireState& m) { m.sample_time_ns -= 3'000 * kMs; }},
+  };
+  std::uint32_t seq = 2;
+  for (const Case& c : cases) {
+    WireState m = lead_at(seq);
+    c.edit(m);
+    Reject why{};
+    const std::int64_t at = arrival(lead_at(seq));  // it arrives now, whatever it claims
+    EXPECT_EQ(table.offer(m, at, at, &why), Verdict::kRejected) << to_string(c.reason);
+    EXPECT_EQ(why, c.reason) << to_string(c.reason) << " reported as " << to_string(why);
+  }
+  EXPECT_EQ(table.rejected(Reject::kBadIndex), 2u);
+  EXPECT_EQ(table.rejected_total(), std::size(cases));
+  EXPECT_EQ(table.lead().accepted, 1u);  // nothing rejected got in
+  EXPECT_EQ(offer(lead_at(seq)), Verdict::kAccepted);
+}
+
+TEST_F(Table, SampleFromTheFutureIsRejected) {
+  WireState m = lead_at(1);
+  Reject why{};
+  EXPECT_EQ(table.offer(m, arrival(m), m.sample_time_ns - 500 * kMs, &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kFuture);
+}
+
+TEST_F(Table, DuplicatesOutOfOrderAndASenderRestart) {
+  ASSERT_EQ(offer(lead_at(5)), Verdict::kAccepted);
+  Reject why{};
+  EXPECT_EQ(offer(lead_at(5), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kDuplicate);
+  EXPECT_EQ(offer(lead_at(4), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kOutOfOrder);
+  // A larger sequence number with an older sample is out of order too.
+  WireState odd = lead_at(6);
+  odd.sample_time_ns = lead_at(3).sample_time_ns;
+  EXPECT_EQ(offer(odd, &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kOutOfOrder);
+  // The sender rebooted: its sequence starts again, its samples are newer.
+  WireState again = lead_at(1);
+  again.sample_time_ns = lead_at(5).sample_time_ns + 3'000 * kMs;
+  again.px = lead_at(5).px + 1.0;
+  EXPECT_EQ(table.offer(again, arrival(again), arrival(again)), Verdict::kAccepted);
+  EXPECT_EQ(table.lead().restarts, 1u);
+}
+
+TEST_F(Table, OtherTrucksAreNotNeighboursAndStalenessUsesTheReceiveClock) {
+  NeighbourTable five(3, 5, 7);
+  WireState m = lead_at(1);
+  m.truck = 5;  // two behind truck 3
+  EXPECT_EQ(five.offer(m, 0, arrival(m)), Verdict::kNotNeighbour);
+  EXPECT_EQ(five.not_neighbour(), 1u);
+  m.truck = 4;
+  EXPECT_EQ(five.offer(m, 1000 * kMs, arrival(m)), Verdict::kAccepted);
+  EXPECT_TRUE(NeighbourTable::fresh(five.follow(), 1100 * kMs, 150 * kMs));
+  EXPECT_FALSE(NeighbourTable::fresh(five.follow(), 1151 * kMs, 150 * kMs));
+  EXPECT_FALSE(NeighbourTable::fresh(five.lead(), 1100 * kMs, 150 * kMs));  // never heard
+}
+
+TEST(ToReport, MovesTheSampleTimeIntoTheReceiversClock) {
+  WireState m = lead_at(1);
+  const auto r = convoy::comms::to_report(m, 12.0, m.sample_time_ns + 30 * kMs);
+  EXPECT_NEAR(r.t_sample, 12.0 - 0.030, 1e-12);
+  EXPECT_DOUBLE_EQ(r.px, m.px);
+  EXPECT_DOUBLE_EQ(r.v, 5.0);
+}
+
+}  // namespace
