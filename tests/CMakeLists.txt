@@ -80,3 +80,4 @@ add_test(NAME systemd.verify_unit
 set_tests_properties(systemd.verify_unit PROPERTIES LABELS cli)
 
 add_subdirectory(bench)
+add_subdirectory(fuzz)

@@ -18,6 +18,7 @@ packages=(
   rt-tests stress-ng jq    # tests/bench/rt_latency.sh: cyclictest, CPU load, reading the JSON
   cyclonedds-dev cyclonedds-tools  # comms: Cyclone DDS C API, idlc, ddsperf
   iproute2                 # convoy-launch --netns: namespaces, veth, bridge
+  clang-14 libfuzzer-14-dev  # tests/fuzz: the libFuzzer target
 )
 
 missing=()

@@ -178,11 +178,19 @@ struct Shared {
   std::atomic<std::size_t> mode_change_count{0};
   std::atomic<std::uint64_t> hal_send_errors{0}, nonfinite_commands{0}, shutdown_stops{0};
   std::atomic<std::uint64_t> seqlock_misses{0};
+  runtime::LatencyHistogram link_latency;  // neighbour state, publish to receive (written on the DDS thread)
 };
 
 std::atomic<bool> g_armed{false};  // actuators may be commanded (set at the end of init)
 
 // ---- the tasks ---------------------------------------------------------------------
+
+struct Setup;
+// Where the DDS receive callback finds the process; set once the run switch is near.
+struct ReceiveContext {
+  std::atomic<Shared*> sh{nullptr};
+  std::atomic<Setup*> su{nullptr};
+};
 
 struct Setup {
   config::TruckConfig cfg;
@@ -199,6 +207,7 @@ struct Setup {
   bool status = false;
   std::unique_ptr<comms::DdsLink> link;  // null with --comms off
   std::unique_ptr<comms::NeighbourTable> table;
+  std::unique_ptr<ReceiveContext> receive = std::make_unique<ReceiveContext>();  // stable address
   std::uint32_t link_convoy_id = 1;
   bool publish_truth = false;
 };
@@ -488,15 +497,9 @@ void comms_task(Shared& sh, Setup& su) {
   const std::uint32_t convoy_id = su.link_convoy_id;
   std::uint32_t seq = 0;
   std::uint64_t own_version = 0;
-  std::array<comms::WireState, 16> in{};
   comms::LeaderCmd cmd;
-  periodic(sh, TaskId::kComms, su.control_period_ns, spec.budget_ns, [&](std::int64_t release) {
+  periodic(sh, TaskId::kComms, su.control_period_ns, spec.budget_ns, [&](std::int64_t) {
     if (!su.link) return;
-    const std::int64_t real_now = [] {
-      timespec ts{};
-      clock_gettime(CLOCK_REALTIME, &ts);
-      return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-    }();
     OwnState own;
     // One message per new control output: a repeated sample would look out of order.
     if (sh.own.version() != own_version && sh.own.load(own)) {
@@ -532,23 +535,32 @@ void comms_task(Shared& sh, Setup& su) {
       ts.mode = sh.mode.load(std::memory_order_relaxed);
       (void)su.link->publish(ts);
     }
-    const double t = seconds_since(sh, release);
-    for (int n = su.link->take_states(in.data(), static_cast<int>(in.size())); n > 0;
-         n = su.link->take_states(in.data(), static_cast<int>(in.size()))) {
-      for (int k = 0; k < n; ++k) {
-        const comms::WireState& m = in[static_cast<std::size_t>(k)];
-        const std::int64_t recv = now_ns();
-        if (su.table->offer(m, recv, real_now) != comms::NeighbourTable::Verdict::kAccepted) continue;
-        NeighbourIn ni{comms::to_report(m, t, real_now), recv, m.target_speed, m.mode};
-        (m.truck + 1 == self ? sh.lead : sh.follow).store(ni);
-      }
-    }
     if (rp.truck_index == 1 && su.link->take_leader_command(cmd) && cmd.convoy_id == convoy_id &&
         std::isfinite(cmd.target_speed) && std::isfinite(cmd.steer) && cmd.target_speed >= 0.0 &&
         cmd.target_speed <= 12.0 && std::abs(cmd.steer) <= su.cfg.controller.vehicle.steer_max) {
       sh.leader_cmd.store({cmd.kind, cmd.target_speed, cmd.steer, now_ns()});
     }
   });
+}
+
+// Runs on Cyclone's receive thread the moment neighbour states arrive: validate them in
+// the neighbour table and hand the accepted ones to control through the seqlocks.
+void on_states(void* ctx, const comms::WireState* states, int n, std::int64_t recv_mono, std::int64_t recv_real) {
+  auto& c = *static_cast<ReceiveContext*>(ctx);
+  Shared* shp = c.sh.load(std::memory_order_acquire);
+  Setup* sup = c.su.load(std::memory_order_acquire);
+  if (!shp || !sup) return;  // still in init: nothing to hand the samples to yet
+  Shared& sh = *shp;
+  if (!sh.go.load(std::memory_order_acquire) || !sh.running.load(std::memory_order_acquire)) return;
+  const auto self = sup->cfg.runtime.truck_index;
+  const double t = seconds_since(sh, recv_mono);
+  for (int k = 0; k < n; ++k) {
+    const comms::WireState& m = states[k];
+    if (sup->table->offer(m, recv_mono, recv_real) != comms::NeighbourTable::Verdict::kAccepted) continue;
+    sh.link_latency.record(recv_real - m.publish_time_ns);
+    const NeighbourIn ni{comms::to_report(m, t, recv_real), recv_mono, m.target_speed, m.mode};
+    (m.truck + 1 == self ? sh.lead : sh.follow).store(ni);
+  }
 }
 
 // Not real-time: drains the log ring to the log file, prints the status line, pets the
@@ -683,6 +695,8 @@ Setup init(const Options& o) {
     lc.deadline_s = 3.0 * su.cfg.controller.dt;
     lc.write_truth = true;
     lc.read_leader_command = rp.truck_index == 1;
+    lc.on_states = &on_states;
+    lc.on_states_ctx = su.receive.get();  // filled in run(), before the first sample can count
     try {
       su.link = std::make_unique<comms::DdsLink>(lc);
     } catch (const comms::CommsError& e) {
@@ -721,6 +735,14 @@ int run(const Options& o) {
   for (const auto& w : ps.warnings) std::fprintf(stderr, "convoyd: warning: %s\n", w.c_str());
 
   auto sh = std::make_unique<Shared>();
+  // The DDS link goes before the shared state it writes into (Cyclone waits for a
+  // running listener when the link is deleted).
+  struct LinkCloser {
+    Setup& su;
+    ~LinkCloser() { su.link.reset(); }
+  } link_closer{su};
+  su.receive->su.store(&su, std::memory_order_release);
+  su.receive->sh.store(sh.get(), std::memory_order_release);
   std::array<runtime::ThreadSetup, runtime::kTaskCount> setups{};
   std::vector<std::thread> threads;
   threads.reserve(runtime::kTaskCount);
@@ -906,6 +928,11 @@ int run(const Options& o) {
                       {"liveliness_lost", ev.liveliness_lost[i].load()}});
       }
       j["neighbours"] = nb;
+      j["link_latency_us"] = {{"p50", sh->link_latency.percentile_us(0.5)},
+                              {"p99", sh->link_latency.percentile_us(0.99)},
+                              {"max", static_cast<double>(sh->link_latency.max_ns()) / 1000.0},
+                              {"mean", sh->link_latency.mean_us()},
+                              {"samples", sh->link_latency.count()}};
       j["not_neighbour_samples"] = su.table->not_neighbour();
       j["dds_write_errors"] = su.link->write_errors();
     }

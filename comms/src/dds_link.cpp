@@ -61,6 +61,38 @@ struct DdsLink::Impl {
     }
   }
 
+  static void on_data(dds_entity_t reader, void* arg) {
+    auto* self = static_cast<Impl*>(arg);
+    WireState batch[16];
+    for (int n = self->take(reader, batch, 16); n > 0; n = self->take(reader, batch, 16)) {
+      timespec rt{};
+      clock_gettime(CLOCK_REALTIME, &rt);
+      self->cfg.on_states(self->cfg.on_states_ctx, batch, n, mono_ns(),
+                          static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec);
+    }
+  }
+
+  int take(dds_entity_t reader, WireState* out, int max) {
+    constexpr int kBatch = 16;
+    convoy_msg_NeighbourState buf[kBatch];
+    void* samples[kBatch];
+    dds_sample_info_t infos[kBatch];
+    for (int i = 0; i < kBatch; ++i) samples[i] = &buf[i];
+    const int want = max < kBatch ? max : kBatch;
+    const dds_return_t n = dds_take(reader, samples, infos, static_cast<std::size_t>(want), static_cast<std::uint32_t>(want));
+    int k = 0;
+    for (int i = 0; i < n; ++i) {
+      if (!infos[i].valid_data) continue;
+      const convoy_msg_NeighbourState& s = buf[i];
+      if (s.truck >= 1 && s.truck <= kMaxTrucks) {
+        writer_of[s.truck].store(infos[i].publication_handle, std::memory_order_release);
+      }
+      out[k++] = {s.truck, s.convoy_id, s.seq, s.sample_time_ns, s.publish_time_ns, s.px, s.py, s.yaw, s.speed,
+                  s.steer, s.accel, s.path_s, s.target_speed, s.mode, s.faults};
+    }
+    return k;
+  }
+
   ~Impl() {
     if (listener) dds_delete_listener(listener);
     if (participant > 0) dds_delete(participant);
@@ -104,6 +136,7 @@ DdsLink::DdsLink(const LinkConfig& c) : impl_(std::make_unique<Impl>()) {
     m.listener = dds_create_listener(&m);
     dds_lset_requested_deadline_missed(m.listener, &Impl::on_deadline);
     dds_lset_liveliness_changed(m.listener, &Impl::on_liveliness);
+    if (c.on_states) dds_lset_data_available(m.listener, &Impl::on_data);
     m.state_reader = check(dds_create_reader(m.subscriber, m.state_topic, sq.get(), m.listener), "state reader");
   }
 
@@ -144,6 +177,9 @@ bool DdsLink::publish(const WireState& s) {
   m.convoy_id = s.convoy_id;
   m.seq = s.seq;
   m.sample_time_ns = s.sample_time_ns;
+  timespec rt{};
+  clock_gettime(CLOCK_REALTIME, &rt);
+  m.publish_time_ns = static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec;
   m.px = s.px;
   m.py = s.py;
   m.yaw = s.yaw;
@@ -202,26 +238,8 @@ bool DdsLink::publish(const LeaderCmd& c) {
 }
 
 int DdsLink::take_states(WireState* out, int max) {
-  Impl& m = *impl_;
-  if (!m.state_reader || max <= 0) return 0;
-  constexpr int kBatch = 16;
-  convoy_msg_NeighbourState buf[kBatch];
-  void* samples[kBatch];
-  dds_sample_info_t infos[kBatch];
-  for (int i = 0; i < kBatch; ++i) samples[i] = &buf[i];
-  const int want = max < kBatch ? max : kBatch;
-  const dds_return_t n = dds_take(m.state_reader, samples, infos, static_cast<std::size_t>(want), static_cast<std::uint32_t>(want));
-  int k = 0;
-  for (int i = 0; i < n; ++i) {
-    if (!infos[i].valid_data) continue;
-    const convoy_msg_NeighbourState& s = buf[i];
-    if (s.truck >= 1 && s.truck <= kMaxTrucks) {
-      m.writer_of[s.truck].store(infos[i].publication_handle, std::memory_order_release);
-    }
-    out[k++] = {s.truck, s.convoy_id, s.seq, s.sample_time_ns, s.px, s.py, s.yaw, s.speed, s.steer,
-                s.accel, s.path_s, s.target_speed, s.mode, s.faults};
-  }
-  return k;
+  if (!impl_->state_reader || max <= 0) return 0;
+  return impl_->take(impl_->state_reader, out, max);
 }
 
 int DdsLink::take_truth(TruthState* out, int max) {

@@ -25,6 +25,11 @@ class CommsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Called on Cyclone's receive thread as soon as neighbour states arrive (event-driven:
+// a polling reader would add up to a period of latency). Must not block.
+using StateHandler = void (*)(void* ctx, const WireState* states, int n, std::int64_t recv_mono_ns,
+                              std::int64_t recv_real_ns);
+
 struct LinkConfig {
   std::uint32_t domain = 0;
   std::string config_uri;        // Cyclone XML: "file:///..." or inline XML; empty = Cyclone's default
@@ -38,6 +43,8 @@ struct LinkConfig {
   bool read_truth = false;
   bool read_leader_command = false;
   bool write_leader_command = false;
+  StateHandler on_states = nullptr;  // set: states are pushed to it; unset: take_states()
+  void* on_states_ctx = nullptr;
 };
 
 struct TruthState {

@@ -17,6 +17,7 @@ struct WireState {
   std::uint32_t convoy_id = 0;
   std::uint32_t seq = 0;
   std::int64_t sample_time_ns = 0;  // sender's CLOCK_REALTIME
+  std::int64_t publish_time_ns = 0; // sender's CLOCK_REALTIME when handed to DDS
   double px = 0, py = 0, yaw = 0, speed = 0, steer = 0, accel = 0, path_s = 0, target_speed = 0;
   std::uint8_t mode = 0;
   std::uint32_t faults = 0;

@@ -1,0 +1,20 @@
+# libFuzzer needs clang; the rest of the build is GCC. The target is built by clang
+# directly from the two sources it covers (the neighbour table is plain C++ with no
+# dependencies), with libFuzzer, ASan and UBSan.
+find_program(CONVOY_CLANGXX NAMES clang++-14 clang++ REQUIRED)
+set(fuzz_bin ${CMAKE_CURRENT_BINARY_DIR}/fuzz_neighbour)
+add_custom_command(
+  OUTPUT ${fuzz_bin}
+  COMMAND ${CONVOY_CLANGXX} -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+          -I${PROJECT_SOURCE_DIR}/comms/include -I${PROJECT_SOURCE_DIR}/app/stack/include
+          ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_neighbour.cpp ${PROJECT_SOURCE_DIR}/comms/src/neighbour_table.cpp
+          -o ${fuzz_bin}
+  DEPENDS fuzz_neighbour.cpp ${PROJECT_SOURCE_DIR}/comms/src/neighbour_table.cpp
+          ${PROJECT_SOURCE_DIR}/comms/include/convoy/comms/neighbour_table.hpp
+  COMMENT "Building the libFuzzer target fuzz_neighbour with clang"
+  VERBATIM)
+add_custom_target(fuzz_neighbour ALL DEPENDS ${fuzz_bin})
+
+# The short run CI does; the long run is a separate command (README).
+add_test(NAME fuzz.neighbour_short COMMAND ${fuzz_bin} -max_total_time=20 -seed=1 -print_final_stats=1)
+set_tests_properties(fuzz.neighbour_short PROPERTIES LABELS fuzz)
