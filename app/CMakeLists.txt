@@ -48,3 +48,8 @@ target_link_libraries(convoy-launch PRIVATE convoy::comms convoy::sim convoy::co
                       convoy_warnings)
 add_dependencies(convoy-launch convoyd)
 install(TARGETS convoy-launch RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# convoy-station: the base station (leader commands, live states).
+add_executable(convoy-station convoy_station.cpp)
+target_link_libraries(convoy-station PRIVATE convoy::comms convoy::runtime CLI11::CLI11 Threads::Threads convoy_warnings)
+install(TARGETS convoy-station RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -69,8 +69,10 @@ gtest_discover_tests(test_convoyd TEST_FILTER "ConvoydRealtime.*" PROPERTIES LAB
 # The multi-process convoy (Cyclone DDS between real processes). Label launch.
 add_executable(test_launch integration/test_launch.cpp)
 target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy_warnings)
-target_compile_definitions(test_launch PRIVATE CONVOY_LAUNCH_PATH="$<TARGET_FILE:convoy-launch>")
-add_dependencies(test_launch convoy-launch)
+target_compile_definitions(test_launch PRIVATE CONVOY_LAUNCH_PATH="$<TARGET_FILE:convoy-launch>"
+                           CONVOY_STATION_PATH="$<TARGET_FILE:convoy-station>" CONVOYD_PATH="$<TARGET_FILE:convoyd>"
+                           CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+add_dependencies(test_launch convoy-launch convoy-station convoyd)
 gtest_discover_tests(test_launch PROPERTIES LABELS "launch" DISCOVERY_TIMEOUT 60)
 
 # The unit must pass systemd-analyze verify without a single line of output.

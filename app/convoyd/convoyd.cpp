@@ -156,6 +156,8 @@ struct Shared {
   runtime::Seqlock<OwnState> own;         // control -> comms: what we publish
   runtime::Seqlock<TruthSample> truth;    // hal_io -> comms: mock ground truth
   runtime::Seqlock<LeaderIn> leader_cmd;  // comms -> control (truck 1)
+  runtime::TripleBuffer<control::Path> mission;  // comms -> control: a new mission path (truck 1)
+  std::atomic<std::uint32_t> missions_received{0}, missions_rejected{0};
   runtime::SpscRing<LogRecord, 4096> log;
   runtime::TripleBuffer<PlanSnapshot> plan;
 
@@ -342,6 +344,7 @@ void control_task(Shared& sh, Setup& su) {
   EgoSample ego;
   bool have_ego = false;
   double target_speed = 0.0;
+  bool ever_commanded = false;
   std::array<control::State, kMaxPlan> plan{};
 
   periodic(sh, TaskId::kControl, su.control_period_ns, spec.budget_ns, [&](std::int64_t release) {
@@ -387,6 +390,8 @@ void control_task(Shared& sh, Setup& su) {
     const bool follow_fresh = follow_expected && neighbour(sh.follow, rp.truck_index + 1, follow_in);
     if (lead_fresh) in.lead = lead_in.report;
     if (follow_fresh) in.follow = follow_in.report;
+    const control::Path* new_mission = nullptr;
+    if (leader && sh.mission.read(new_mission)) su.stack->replace_path(*new_mission);
     LeaderIn cmd_in;
     const bool command_fresh = leader && sh.leader_cmd.load(cmd_in) && now_mono - cmd_in.recv_mono_ns <= 1'000'000'000;
 
@@ -437,7 +442,10 @@ void control_task(Shared& sh, Setup& su) {
         // v_t: the station's for truck 1 (else the scenario's); the lead's for the rest,
         // passed down the convoy.
         if (leader) {
-          in.target_speed = command_fresh && cmd_in.kind == 0 ? cmd_in.target_speed : sim::target_speed_at(su.scenario, t);
+          // Once the station has spoken, silence from it means stop and wait.
+          ever_commanded = ever_commanded || command_fresh;
+          in.target_speed = command_fresh ? (cmd_in.kind == 0 ? cmd_in.target_speed : 0.0)
+                                          : (ever_commanded ? 0.0 : sim::target_speed_at(su.scenario, t));
         } else {
           in.target_speed = lead_fresh ? lead_in.target_speed : 0.0;
         }
@@ -497,7 +505,9 @@ void comms_task(Shared& sh, Setup& su) {
   const std::uint32_t convoy_id = su.link_convoy_id;
   std::uint32_t seq = 0;
   std::uint64_t own_version = 0;
+  std::uint32_t mission_seq = 0;
   comms::LeaderCmd cmd;
+  cmd.waypoints.reserve(512);
   periodic(sh, TaskId::kComms, su.control_period_ns, spec.budget_ns, [&](std::int64_t) {
     if (!su.link) return;
     OwnState own;
@@ -539,6 +549,25 @@ void comms_task(Shared& sh, Setup& su) {
         std::isfinite(cmd.target_speed) && std::isfinite(cmd.steer) && cmd.target_speed >= 0.0 &&
         cmd.target_speed <= 12.0 && std::abs(cmd.steer) <= su.cfg.controller.vehicle.steer_max) {
       sh.leader_cmd.store({cmd.kind, cmd.target_speed, cmd.steer, now_ns()});
+      if (cmd.kind == 0 && !cmd.waypoints.empty() && cmd.seq != mission_seq) {
+        mission_seq = cmd.seq;
+        // A new mission: waypoints through the same spline as scenario files. Not the
+        // real-time path: this thread may allocate; control gets a finished Path.
+        sim::PathSpec mission_spec;
+        mission_spec.kind = sim::PathSpec::Kind::kWaypoints;
+        bool ok = cmd.waypoints.size() >= 2;
+        for (const auto& [x, y] : cmd.waypoints) {
+          ok = ok && std::isfinite(x) && std::isfinite(y) && std::abs(x) < 1e5 && std::abs(y) < 1e5;
+          mission_spec.waypoints.emplace_back(x, y);
+        }
+        if (ok) {
+          control::Path& next = sh.mission.write_slot();
+          sim::build_path(mission_spec, next);
+          ok = next.usable();
+          if (ok) sh.mission.publish();
+        }
+        (ok ? sh.missions_received : sh.missions_rejected).fetch_add(1, std::memory_order_relaxed);
+      }
     }
   });
 }
@@ -935,6 +964,8 @@ int run(const Options& o) {
                               {"samples", sh->link_latency.count()}};
       j["not_neighbour_samples"] = su.table->not_neighbour();
       j["dds_write_errors"] = su.link->write_errors();
+      j["missions_received"] = sh->missions_received.load();
+      j["missions_rejected"] = sh->missions_rejected.load();
     }
     j["log_dropped"] = sh->log.dropped();
     j["hal_send_errors"] = sh->hal_send_errors.load();

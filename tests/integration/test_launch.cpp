@@ -6,6 +6,9 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -104,6 +107,47 @@ TEST(Launch, NetnsCutDegradesThenRejoins) {
   }
   EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
   expect_clean(r);
+}
+
+}  // namespace
+
+namespace {
+
+// The base station against one truck on loopback: a target speed, a bad line, a new
+// mission as waypoints; silence from the station afterwards stops the truck.
+TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
+  const std::string dir = std::string(CONVOY_CONFIG_DIR);
+  const std::string dds = dir + "/dds/loopback.xml";
+  const std::string json = "/tmp/convoy_station_test_" + std::to_string(getpid()) + ".json";
+  const std::string out = "/tmp/convoy_station_test_" + std::to_string(getpid()) + ".out";
+  const std::string common = " --domain 63 --convoy-id 4242 --dds-config " + dds;
+  const std::string truck = std::string(CONVOYD_PATH) + " --hal mock --profile 11 --profile-json " + json + common +
+                            " > /dev/null 2>&1 &";
+  ASSERT_EQ(std::system(truck.c_str()), 0);
+  std::FILE* st = popen((std::string(CONVOY_STATION_PATH) + " --speed 2 --duration 8 --json" + common + " > " + out +
+                         " 2>&1")
+                            .c_str(),
+                        "w");
+  ASSERT_NE(st, nullptr);
+  sleep(4);
+  std::fputs("speed 3\nfly away\nwaypoints 0,0 10,0 20,5 30,5\n", st);
+  std::fflush(st);
+  const int rc = pclose(st);
+  EXPECT_EQ(WEXITSTATUS(rc), 0);
+  sleep(4);  // the truck runs 11 s; the station stopped at 8 s
+  std::ifstream so(out);
+  std::string text((std::istreambuf_iterator<char>(so)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("unknown command 'fly'"), std::string::npos) << text;
+  const auto last = nlohmann::json::parse(text.substr(text.rfind("{\"bad_lines\"")));
+  EXPECT_EQ(last["bad_lines"], 1);
+  ASSERT_EQ(last["trucks"].size(), 1u);
+  EXPECT_EQ(last["trucks"][0]["mode"], "CONVOY");
+  EXPECT_DOUBLE_EQ(last["trucks"][0]["target_speed"].get<double>(), 3.0);  // v_t as truck 1 knows it
+  std::ifstream tj(json);
+  ASSERT_TRUE(tj) << json;
+  const auto report = nlohmann::json::parse(tj);
+  EXPECT_EQ(report["missions_received"], 1);
+  EXPECT_LT(report["vehicle"]["speed"].get<double>(), 0.5);  // station silent for 3 s: stopped
 }
 
 }  // namespace

@@ -18,6 +18,10 @@ class Convoy final : public AnyStack {
     for (int k = 0; k < n; ++k) out[static_cast<std::size_t>(k)] = X[static_cast<std::size_t>(k)];
     return n;
   }
+  bool replace_path(const control::Path& p) override {
+    s_.replace_path(p);
+    return true;
+  }
 
  private:
   TruckStack<N> s_;
@@ -28,6 +32,7 @@ class Base final : public AnyStack {
   Base(const control::BaseParams& b, const StackParams& p, const control::Path* path) : s_(b, p, path) {}
   StackOutputs step(const StackInputs& in, double t) override { return s_.step(in, t); }
   int plan(std::span<control::State>) const override { return 0; }
+  bool replace_path(const control::Path&) override { return false; }
 
  private:
   BaseStack s_;

@@ -17,6 +17,8 @@ class AnyStack {
   // The latest plan (predicted states, now to the horizon) into `out`; returns the
   // number written, 0 for a stack without a plan (the base controller).
   virtual int plan(std::span<control::State> out) const = 0;
+  // A new mission path (ours only; false for the base controller).
+  virtual bool replace_path(const control::Path& p) = 0;
 };
 
 // Ours, at the horizon in p.controller.horizon (20, 40 or 80).

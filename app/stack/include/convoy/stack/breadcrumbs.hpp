@@ -28,6 +28,13 @@ class ConvoyPath {
     }
   }
 
+  // A new predefined path (a new mission for the first truck). Copies into the storage
+  // made at construction: no allocation.
+  void replace(const control::Path& p) {
+    *path_ = p;
+    own_ = false;
+  }
+
   [[nodiscard]] const control::Path& path() const { return *path_; }
   [[nodiscard]] bool breadcrumbs() const { return own_; }
 

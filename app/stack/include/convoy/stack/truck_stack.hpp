@@ -63,6 +63,11 @@ class TruckStack {
   TruckStack(const StackParams& p, const control::Path* path);
 
   StackOutputs step(const StackInputs& in, double t);
+  // Drives `p` from now on (the station sent a new mission). No allocation.
+  void replace_path(const control::Path& p) {
+    path_.replace(p);
+    ego_s_ = control::kNaN;  // project afresh
+  }
 
   [[nodiscard]] const control::Path& path() const { return path_.path(); }
   [[nodiscard]] const control::ConvoyController<N>& controller() const { return controller_; }
