@@ -220,6 +220,12 @@ template <class Body>
 void periodic(Shared& sh, TaskId id, std::int64_t period_ns, std::int64_t budget_ns, Body&& body) {
   runtime::TaskStats& stats = sh.stats[static_cast<std::size_t>(id)];
   // wait() adds one period before the first release.
+  sh.prepared.fetch_add(1, std::memory_order_acq_rel);  // set-up done
+  while (!sh.go.load(std::memory_order_acquire)) {
+    timespec ts{0, 1'000'000};
+    nanosleep(&ts, nullptr);
+  }
+  if (!sh.running.load(std::memory_order_acquire)) return;
   runtime::PeriodicRelease rel(sh.t0_ns + runtime::task(id).offset_ns - period_ns, period_ns);
   const std::int64_t allocs0 = runtime::alloc::thread_count();
   while (sh.running.load(std::memory_order_acquire)) {
@@ -778,12 +784,8 @@ int run(const Options& o) {
   for (const auto& spec : runtime::kTaskTable) {
     threads.emplace_back([&, spec] {
       setups[static_cast<std::size_t>(spec.id)] = runtime::prepare_thread(spec);
-      sh->prepared.fetch_add(1, std::memory_order_acq_rel);
-      while (!sh->go.load(std::memory_order_acquire)) {
-        timespec ts{0, 1'000'000};
-        nanosleep(&ts, nullptr);
-      }
-      if (!sh->running.load(std::memory_order_acquire)) return;
+      // Each task function does its own set-up, then waits in periodic() for the run
+      // switch: everything a task allocates for itself happens before the baseline.
       switch (spec.id) {
         case TaskId::kGuard: guard_task(*sh, su); break;
         case TaskId::kHalIo: hal_task(*sh, su); break;
