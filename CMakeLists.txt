@@ -51,7 +51,7 @@ add_subdirectory(systemd)
 
 include(GNUInstallDirs)
 install(FILES config/truck.yaml config/controller.yaml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/convoy)
-install(DIRECTORY config/scenarios DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/convoy)
+install(DIRECTORY config/scenarios config/dds DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/convoy)
 
 if(CONVOY_BUILD_TESTS)
   enable_testing()
