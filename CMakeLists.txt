@@ -50,8 +50,9 @@ add_subdirectory(comms)
 add_subdirectory(systemd)
 
 include(GNUInstallDirs)
-install(FILES config/truck.yaml config/controller.yaml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/convoy)
-install(DIRECTORY config/scenarios config/dds DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/convoy)
+# FULL: the same directory the systemd unit names (/etc with prefix /usr).
+install(FILES config/truck.yaml config/controller.yaml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy)
+install(DIRECTORY config/scenarios config/dds DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy)
 
 if(CONVOY_BUILD_TESTS)
   enable_testing()

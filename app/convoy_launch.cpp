@@ -104,6 +104,27 @@ bool run(const std::vector<std::string>& argv, std::FILE* log) {
 class Netns {
  public:
   Netns(std::string tag, int trucks, std::FILE* log) : tag_(std::move(tag)), log_(log) {
+    try {
+      build(trucks);
+    } catch (...) {
+      teardown();  // the destructor does not run for a half-built object
+      throw;
+    }
+  }
+  ~Netns() { teardown(); }
+
+ private:
+  void teardown() {
+    for (auto it = made_.rbegin(); it != made_.rend(); ++it) run({"ip", "netns", "del", *it}, log_);
+    made_.clear();
+    // A veth pair still in this namespace (set-up failed before moving it) goes too;
+    // deleting one end deletes both. Pairs already moved went with their namespaces.
+    for (const auto& v : veths_) {
+      if (std::filesystem::exists("/sys/class/net/" + v)) run({"ip", "link", "del", v}, log_);
+    }
+    veths_.clear();
+  }
+  void build(int trucks) {
     auto ip = [&](std::vector<std::string> a) {
       a.insert(a.begin(), "ip");
       if (!run(a, log_)) throw std::runtime_error("netns set-up failed at: ip " + a[1] + " " + a[2] + " ...");
@@ -118,6 +139,7 @@ class Netns {
       ip({"netns", "add", ns});
       made_.push_back(ns);
       const std::string a = veth(i), b = tag_ + "h" + std::to_string(i);
+      veths_.push_back(a);
       ip({"link", "add", a, "type", "veth", "peer", "name", b});
       ip({"link", "set", a, "netns", ns});
       ip({"link", "set", b, "netns", hub_});
@@ -128,9 +150,8 @@ class Netns {
       ip({"-n", ns, "link", "set", "lo", "up"});
     }
   }
-  ~Netns() {
-    for (auto it = made_.rbegin(); it != made_.rend(); ++it) run({"ip", "netns", "del", *it}, log_);
-  }
+
+ public:
   [[nodiscard]] std::string ns(int i) const { return tag_ + "-t" + std::to_string(i); }
   [[nodiscard]] std::string veth(int i) const { return tag_ + "t" + std::to_string(i); }
   bool link(int i, bool up) { return run({"ip", "-n", ns(i), "link", "set", veth(i), up ? "up" : "down"}, log_); }
@@ -145,7 +166,7 @@ class Netns {
  private:
   std::string tag_, hub_;
   std::FILE* log_;
-  std::vector<std::string> made_;
+  std::vector<std::string> made_, veths_;
 };
 
 struct Truck {
@@ -238,8 +259,13 @@ int main(int argc, char** argv) {
   if (out_dir.empty()) {
     out_dir = (std::filesystem::temp_directory_path() / ("convoy-launch-" + std::to_string(getpid()))).string();
   }
-  std::filesystem::create_directories(out_dir);
-  std::FILE* log = std::fopen((out_dir + "/launch.log").c_str(), "w");
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  std::FILE* log = ec ? nullptr : std::fopen((out_dir + "/launch.log").c_str(), "w");
+  if (!log) {
+    std::fprintf(stderr, "convoy-launch: cannot write to %s\n", out_dir.c_str());
+    return kExitUsage;
+  }
   const std::string dds_config =
       std::string(CONVOY_CONFIG_DIR) + (netns ? "/dds/mesh.xml" : "/dds/loopback.xml");
 
@@ -392,9 +418,15 @@ int main(int argc, char** argv) {
       // (kMotorTimeout) brakes it at the vehicle's limit (kDeadDecel). Nobody simulates
       // it any more, so the checker does, from its last truth.
       constexpr double kMotorTimeout = 0.1, kDeadDecel = 6.0;
+      std::vector<bool> unknown(static_cast<std::size_t>(L) + 1, false);
       for (int i = 1; i <= L; ++i) {
         TruthTrack& tt = truth[static_cast<std::size_t>(i)];
         const double silent = static_cast<double>(now - tt.recv_real) * 1e-9;
+        // A live truck we cannot hear (a cut link) is somewhere we do not know: left out.
+        if (silent > kMotorTimeout && !trucks[static_cast<std::size_t>(i - 1)].killed_by_us) {
+          unknown[static_cast<std::size_t>(i)] = true;
+          continue;
+        }
         if (silent <= kMotorTimeout || tt.last.speed <= 0.0) continue;
         const std::int64_t from = std::max(tt.extrapolated_to, tt.recv_real + static_cast<std::int64_t>(kMotorTimeout * 1e9));
         const double dts = static_cast<double>(now - from) * 1e-9;
@@ -413,6 +445,7 @@ int main(int argc, char** argv) {
       }
       for (int i = 1; i <= L; ++i) {
         for (int j = i + 1; j <= L; ++j) {
+          if (unknown[static_cast<std::size_t>(i)] || unknown[static_cast<std::size_t>(j)]) continue;
           const auto& a = truth[static_cast<std::size_t>(i)].last;
           const auto& b = truth[static_cast<std::size_t>(j)].last;
           const double d = hal::mock::distance(footprint(a), footprint(b));
@@ -547,6 +580,14 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "convoy-launch: %s\n", e.what());
     rc = kExitFailure;
+    stop_all(SIGTERM);  // a stop command, a flush and a report from each truck that still runs
+    for (int k = 0; k < 100; ++k) {
+      reap(false);
+      bool done = true;
+      for (auto& tr : trucks) done = done && (tr.exited || tr.pid <= 0);
+      if (done) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
     stop_all(SIGKILL);
     reap(true);
     nets.reset();

@@ -110,7 +110,8 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
   app.add_option("--dds-config", dds_config, "Cyclone DDS XML (config/dds/loopback.xml, config/dds/mesh.xml)");
   app.add_option("--speed", speed, "initial target speed [m/s]")->capture_default_str()->check(CLI::Range(0.0, 12.0));
-  app.add_option("--duration", duration, "exit after this many seconds (0: at quit or end of input)");
+  app.add_option("--duration", duration,
+                 "exit after this many seconds (0: at quit or end of input; with a duration, input ending does not stop it)");
   app.add_flag("--json", json, "at exit, print the last state of every truck as JSON");
   try {
     app.parse(argc, argv);
@@ -143,30 +144,39 @@ int main(int argc, char** argv) {
   std::atomic<bool> quit{false};
   int bad_lines = 0;
 
+  // stdin is read with read(2) into our own buffer: every complete line is handled,
+  // however many arrive at once and however long (512 waypoints).
+  std::atomic<bool> input_closed{false};
   std::thread input([&] {
-    std::string line;
-    char buf[4096];
+    std::string pending;
+    char chunk[4096];
     while (!quit) {
       pollfd p{0, POLLIN, 0};
       if (poll(&p, 1, 200) <= 0) continue;
-      if (!std::fgets(buf, sizeof buf, stdin)) break;  // end of input: keep sending, until --duration
-      line = buf;
-      std::lock_guard<std::mutex> lock(mu);
-      bool q = false;
-      comms::LeaderCmd next = cmd;
-      const std::string err = apply(line, next, q);
-      if (!err.empty()) {
-        ++bad_lines;
-        std::fprintf(stderr, "convoy-station: %s\n", err.c_str());
-        continue;
+      const ssize_t n = read(0, chunk, sizeof chunk);
+      if (n <= 0) break;  // end of input
+      pending.append(chunk, static_cast<std::size_t>(n));
+      for (std::size_t nl = pending.find('\n'); nl != std::string::npos; nl = pending.find('\n')) {
+        const std::string line = pending.substr(0, nl);
+        pending.erase(0, nl + 1);
+        std::lock_guard<std::mutex> lock(mu);
+        bool q = false;
+        comms::LeaderCmd next = cmd;
+        const std::string err = apply(line, next, q);
+        if (!err.empty()) {
+          ++bad_lines;
+          std::fprintf(stderr, "convoy-station: %s\n", err.c_str());
+          continue;
+        }
+        if (q) {
+          quit = true;
+          break;
+        }
+        cmd = next;
+        ++seq;  // a changed command; a mission is rebuilt once per sequence number
       }
-      if (q) {
-        quit = true;
-        break;
-      }
-      cmd = next;
-      ++seq;  // a changed command; a mission is rebuilt once per sequence number
     }
+    input_closed = true;
   });
 
   std::map<int, comms::WireState> last;
@@ -178,6 +188,7 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (duration > 0.0 && t >= duration) break;
+    if (duration <= 0.0 && input_closed) break;  // without --duration, end of input ends the station
     for (int n = link->take_states(buf.data(), static_cast<int>(buf.size())); n > 0;
          n = link->take_states(buf.data(), static_cast<int>(buf.size()))) {
       for (int k = 0; k < n; ++k) {

@@ -157,7 +157,7 @@ struct Shared {
   runtime::Seqlock<TruthSample> truth;    // hal_io -> comms: mock ground truth
   runtime::Seqlock<LeaderIn> leader_cmd;  // comms -> control (truck 1)
   runtime::TripleBuffer<control::Path> mission;  // comms -> control: a new mission path (truck 1)
-  std::atomic<std::uint32_t> missions_received{0}, missions_rejected{0};
+  std::atomic<std::uint32_t> missions_received{0}, missions_rejected{0}, leader_commands_rejected{0};
   runtime::SpscRing<LogRecord, 4096> log;
   runtime::TripleBuffer<PlanSnapshot> plan;
 
@@ -204,8 +204,12 @@ struct Setup {
   double inject_stall_at_s = -1.0;
   std::int64_t inject_stall_ns = 0;
   double inject_alloc_at_s = -1.0;
-  std::FILE* log = nullptr;
-  std::vector<char> log_buffer;
+  std::vector<char> log_buffer;  // declared before the FILE that uses it, so it outlives it
+  struct FileCloser {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+  };
+  std::unique_ptr<std::FILE, FileCloser> log_file;
+  std::FILE* log = nullptr;  // log_file.get()
   bool status = false;
   std::unique_ptr<comms::DdsLink> link;  // null with --comms off
   std::unique_ptr<comms::NeighbourTable> table;
@@ -502,8 +506,8 @@ void control_task(Shared& sh, Setup& su) {
   });
 }
 
-// Publishes our state and ground truth, takes the neighbours' samples through the
-// neighbour table into the control task's seqlocks, and the station's command.
+// Publishes our state and ground truth, and takes the station's command (truck 1).
+// Neighbour states do not pass here: they arrive in the DDS listener (on_states).
 void comms_task(Shared& sh, Setup& su) {
   const auto& spec = runtime::task(TaskId::kComms);
   const auto& rp = su.cfg.runtime;
@@ -551,10 +555,15 @@ void comms_task(Shared& sh, Setup& su) {
       ts.mode = sh.mode.load(std::memory_order_relaxed);
       (void)su.link->publish(ts);
     }
-    if (rp.truck_index == 1 && su.link->take_leader_command(cmd) && cmd.convoy_id == convoy_id &&
-        std::isfinite(cmd.target_speed) && std::isfinite(cmd.steer) && cmd.target_speed >= 0.0 &&
-        cmd.target_speed <= 12.0 && std::abs(cmd.steer) <= su.cfg.controller.vehicle.steer_max) {
-      sh.leader_cmd.store({cmd.kind, cmd.target_speed, cmd.steer, now_ns()});
+    const bool got = rp.truck_index == 1 && su.link->take_leader_command(cmd);
+    const bool valid = got && cmd.convoy_id == convoy_id && std::isfinite(cmd.target_speed) &&
+                       std::isfinite(cmd.steer) && cmd.target_speed >= 0.0 && cmd.target_speed <= 12.0 &&
+                       (cmd.kind == 0 || cmd.kind == 1);
+    if (got && !valid) sh.leader_commands_rejected.fetch_add(1, std::memory_order_relaxed);
+    if (valid) {
+      // Steering beyond this truck's limit is clamped to it, not refused.
+      const double steer_max = su.cfg.controller.vehicle.steer_max;
+      sh.leader_cmd.store({cmd.kind, cmd.target_speed, std::clamp(cmd.steer, -steer_max, steer_max), now_ns()});
       if (cmd.kind == 0 && !cmd.waypoints.empty() && cmd.seq != mission_seq) {
         mission_seq = cmd.seq;
         // A new mission: waypoints through the same spline as scenario files. Not the
@@ -661,6 +670,9 @@ Setup init(const Options& o) {
   } catch (const sim::ScenarioError& e) {
     throw StartupError{e.what()};
   }
+  if (o.truck < 0 || o.truck > 64 || o.convoy_size < 0 || o.convoy_size > 64) {
+    throw StartupError{"--truck and --convoy-size: allowed whole numbers in [1, 64]"};
+  }
   if (o.truck > 0) su.cfg.runtime.truck_index = o.truck;
   if (o.convoy_size > 0) su.cfg.runtime.convoy_size = o.convoy_size;
   if (su.cfg.runtime.truck_index > su.cfg.runtime.convoy_size) {
@@ -708,14 +720,6 @@ Setup init(const Options& o) {
   }
   su.vehicle = std::make_unique<hal::mock::MockVehicle>(wp, tp, starts[static_cast<std::size_t>(i)]);
 
-  if (!o.log_file.empty()) {
-    su.log = std::fopen(o.log_file.c_str(), "w");
-    if (!su.log) throw StartupError{o.log_file + ": cannot open log file (" + std::strerror(errno) + ")"};
-    su.log_buffer.resize(1 << 20);
-    std::setvbuf(su.log, su.log_buffer.data(), _IOFBF, su.log_buffer.size());
-    std::fprintf(su.log, "t,mode,reason,stack_mode,solve_status,iterations,px,py,yaw,v,cmd_speed,cmd_steer,ego_s,"
-                         "d_ref_lead,exec_us\n");
-  }
   su.status = o.status;
 
   if (o.comms == "dds") {
@@ -742,6 +746,16 @@ Setup init(const Options& o) {
     su.publish_truth = true;
   } else if (o.comms != "off") {
     throw StartupError{"--comms '" + o.comms + "': expected dds or off"};
+  }
+  // Last: an earlier start-up error must not truncate an existing log.
+  if (!o.log_file.empty()) {
+    su.log_file.reset(std::fopen(o.log_file.c_str(), "w"));
+    su.log = su.log_file.get();
+    if (!su.log) throw StartupError{o.log_file + ": cannot open log file (" + std::strerror(errno) + ")"};
+    su.log_buffer.resize(1 << 20);
+    std::setvbuf(su.log, su.log_buffer.data(), _IOFBF, su.log_buffer.size());
+    std::fprintf(su.log, "t,mode,reason,stack_mode,solve_status,iterations,px,py,yaw,v,cmd_speed,cmd_steer,ego_s,"
+                         "d_ref_lead,exec_us\n");
   }
   return su;
 }
@@ -861,6 +875,18 @@ int run(const Options& o) {
   sh->running.store(false, std::memory_order_release);
   for (auto& th : threads) th.join();
   const std::int64_t allocs = runtime::alloc::process_count() - allocs0;
+  // Close DDS before reading what its listener wrote (the table, the latency
+  // histogram): deleting the link waits for a listener call in progress.
+  std::array<std::uint32_t, comms::kMaxTrucks + 1> deadline_missed{}, liveliness_lost{};
+  std::uint64_t dds_write_errors = 0;
+  if (su.link) {
+    for (std::size_t i = 0; i <= static_cast<std::size_t>(comms::kMaxTrucks); ++i) {
+      deadline_missed[i] = su.link->events().deadline_missed[i].load();
+      liveliness_lost[i] = su.link->events().liveliness_lost[i].load();
+    }
+    dds_write_errors = su.link->write_errors();
+    su.link.reset();
+  }
   rusage ru1{};
   getrusage(RUSAGE_SELF, &ru1);
   // ---- report (allocates freely from here) ----
@@ -945,7 +971,6 @@ int run(const Options& o) {
         rej[comms::to_string(static_cast<comms::Reject>(r))] = su.table->rejected(static_cast<comms::Reject>(r));
       }
       j["rejected"] = rej;
-      const auto& ev = su.link->events();
       nlohmann::json nb = nlohmann::json::array();
       for (int idx : {su.cfg.runtime.truck_index - 1, su.cfg.runtime.truck_index + 1}) {
         if (idx < 1 || idx > su.cfg.runtime.convoy_size) continue;
@@ -955,8 +980,8 @@ int run(const Options& o) {
                       {"accepted", slot.accepted},
                       {"seq_gaps", slot.seq_gaps},
                       {"restarts", slot.restarts},
-                      {"deadline_missed", ev.deadline_missed[i].load()},
-                      {"liveliness_lost", ev.liveliness_lost[i].load()}});
+                      {"deadline_missed", deadline_missed[i]},
+                      {"liveliness_lost", liveliness_lost[i]}});
       }
       j["neighbours"] = nb;
       j["link_latency_us"] = {{"p50", sh->link_latency.percentile_us(0.5)},
@@ -965,9 +990,10 @@ int run(const Options& o) {
                               {"mean", sh->link_latency.mean_us()},
                               {"samples", sh->link_latency.count()}};
       j["not_neighbour_samples"] = su.table->not_neighbour();
-      j["dds_write_errors"] = su.link->write_errors();
+      j["dds_write_errors"] = dds_write_errors;
       j["missions_received"] = sh->missions_received.load();
       j["missions_rejected"] = sh->missions_rejected.load();
+      j["leader_commands_rejected"] = sh->leader_commands_rejected.load();
     }
     j["log_dropped"] = sh->log.dropped();
     j["hal_send_errors"] = sh->hal_send_errors.load();
@@ -987,7 +1013,6 @@ int run(const Options& o) {
       return kExitInternal;
     }
   }
-  if (su.log) std::fclose(su.log);
   return kExitOk;
 }
 

@@ -17,5 +17,9 @@
         <Peer address="127.0.0.1"/>
       </Peers>
     </Discovery>
+    <Internal>
+      <!-- One receive thread for all sockets: the one the scheduling settings reach. -->
+      <MultipleReceiveThreads>false</MultipleReceiveThreads>
+    </Internal>
   </Domain>
 </CycloneDDS>

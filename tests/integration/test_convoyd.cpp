@@ -189,7 +189,7 @@ TEST(ConvoydRealtime, SixtySecondsWithoutAllocationOrMajorPageFault) {
   int lines = 0;
   std::ifstream f(log);
   for (std::string l; std::getline(f, l);) ++lines;
-  EXPECT_GE(lines, 3000);
+  EXPECT_GE(lines, 3001);  // the header and at least 3000 records
 }
 
 }  // namespace

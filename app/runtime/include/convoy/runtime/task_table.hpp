@@ -43,7 +43,7 @@ inline constexpr std::array<TaskSpec, kTaskCount> kTaskTable{{
     {TaskId::kControl, "control", 0, 80, 1, 10'000'000, 1'000'000,
      "mode machine, per-truck stack step (references, iLQR), actuator command, log record"},
     {TaskId::kComms, "comms", 0, 60, 0, 5'000'000, 3'000'000,
-     "publishes this truck's state, takes the neighbours' into the neighbour table (DDS; allocates inside Cyclone)"},
+     "publishes this truck's state and sim truth, takes the station's command (DDS; allocates inside Cyclone)"},
     {TaskId::kTelemetry, "telemetry", 100'000'000, 0, -1, 0, 50'000'000,
      "drains log records to the log file, systemd watchdog"},
 }};
