@@ -289,6 +289,19 @@ int main(int argc, char** argv) {
       }
     }
   };
+  // SIGTERM (each truck stops, flushes and writes its report), SIGKILL after 5 s.
+  auto stop_convoy = [&] {
+    stop_all(SIGTERM);
+    for (int k = 0; k < 100; ++k) {
+      reap(false);
+      bool done = true;
+      for (auto& tr : trucks) done = done && (tr.exited || tr.pid <= 0);
+      if (done) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    stop_all(SIGKILL);
+    reap(true);
+  };
   int rc = kExitOk;
   nlohmann::json result;
   try {
@@ -482,17 +495,7 @@ int main(int argc, char** argv) {
     }
     if (g_interrupted) rc = kExitFailure;
 
-    // Stop the convoy: SIGTERM (each truck stops, flushes, writes its JSON), then wait.
-    stop_all(SIGTERM);
-    for (int k = 0; k < 100; ++k) {
-      reap(false);
-      bool done = true;
-      for (auto& tr : trucks) done = done && (tr.exited || tr.pid <= 0);
-      if (done) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    stop_all(SIGKILL);
-    reap(true);
+    stop_convoy();
 
     // Gather the trucks' own reports.
     nlohmann::json rejected = nlohmann::json::object();
@@ -580,16 +583,7 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "convoy-launch: %s\n", e.what());
     rc = kExitFailure;
-    stop_all(SIGTERM);  // a stop command, a flush and a report from each truck that still runs
-    for (int k = 0; k < 100; ++k) {
-      reap(false);
-      bool done = true;
-      for (auto& tr : trucks) done = done && (tr.exited || tr.pid <= 0);
-      if (done) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    stop_all(SIGKILL);
-    reap(true);
+    stop_convoy();
     nets.reset();
     if (log) std::fclose(log);
     return rc;
