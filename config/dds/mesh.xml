@@ -7,7 +7,7 @@
        neighbours that match, so a mesh node does not rebroadcast every truck's state.
      * 1400-byte messages: no IP fragmentation over Wi-Fi, where one lost fragment
        loses the sample.
-     * The receive thread (one: MultipleReceiveThreads false) runs SCHED_FIFO 55 (below convoyd's comms task at 60): a loaded
+     * The receive thread (one: MultipleReceiveThreads false) runs SCHED_FIFO 55 (below convoyd's guard, hal_io and control): a loaded
        Jetson must not delay neighbour states. Needs CAP_SYS_NICE (the systemd unit
        grants it); without it Cyclone refuses to start and convoyd says so.
      The domain id comes from the process (convoyd - -domain), hence id="any". -->

@@ -31,7 +31,12 @@ struct TaskSpec {
 // queues behind another real-time task; the guard and the HAL task share CPU 0 with the
 // kernel's housekeeping, the DDS threads (comms) and the telemetry writer, all of which
 // they preempt. The guard on another CPU than control also keeps watching when the
-// control CPU is wedged.
+// control CPU is wedged. comms runs SCHED_OTHER on purpose: measured, a FIFO publisher
+// doubled the neighbours' publish-to-receive latency (p50 95-172 us against 49-74 us),
+// because the receiving side's wake-up queues behind a FIFO sender instead of
+// preempting it. comms is not part of the allocation-free path (Cyclone DDS allocates
+// per sample), so it feeds control nothing but seqlocks. Neighbour states arrive on
+// Cyclone's receive thread (the reader's listener), not through this task.
 // Phases: the HAL task releases first and publishes a fresh ego state; control follows
 // 1 ms later, so it neither queues behind the HAL task nor works on a 5 ms old sample;
 // the guard checks half a HAL period later, away from both.
@@ -42,7 +47,7 @@ inline constexpr std::array<TaskSpec, kTaskCount> kTaskTable{{
      "reads odometry and motor status, publishes the ego state, gates and sends the actuator command"},
     {TaskId::kControl, "control", 0, 80, 1, 10'000'000, 1'000'000,
      "mode machine, per-truck stack step (references, iLQR), actuator command, log record"},
-    {TaskId::kComms, "comms", 0, 60, 0, 5'000'000, 3'000'000,
+    {TaskId::kComms, "comms", 0, 0, 0, 5'000'000, 3'000'000,
      "publishes this truck's state and sim truth, takes the station's command (DDS; allocates inside Cyclone)"},
     {TaskId::kTelemetry, "telemetry", 100'000'000, 0, -1, 0, 50'000'000,
      "drains log records to the log file, systemd watchdog"},
