@@ -515,15 +515,19 @@ void comms_task(Shared& sh, Setup& su) {
   const std::uint32_t convoy_id = su.link_convoy_id;
   std::uint32_t seq = 0;
   std::uint64_t own_version = 0;
+  double last_sample_t = -1.0;
   std::uint32_t mission_seq = 0;
   comms::LeaderCmd cmd;
   cmd.waypoints.reserve(512);
   periodic(sh, TaskId::kComms, su.control_period_ns, spec.budget_ns, [&](std::int64_t) {
     if (!su.link) return;
     OwnState own;
-    // One message per new control output: a repeated sample would look out of order.
-    if (sh.own.version() != own_version && sh.own.load(own)) {
+    // One message per new odometry sample. Control can run twice on one sample when
+    // hal_io is late, and a repeat under a new sequence number is out of order to the
+    // receivers (the convoy test caught exactly that under load).
+    if (sh.own.version() != own_version && sh.own.load(own) && own.sample_t > last_sample_t) {
       own_version = sh.own.version();
+      last_sample_t = own.sample_t;
       comms::WireState w;
       w.truck = self;
       w.convoy_id = convoy_id;
