@@ -44,7 +44,7 @@ install(TARGETS convoyd convoy-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # convoy-launch: a real multi-process convoy (L convoyd, one DDS domain per run, netns).
 add_executable(convoy-launch convoy_launch.cpp)
-target_link_libraries(convoy-launch PRIVATE convoy::comms convoy::sim convoy::config convoy::hal_mock CLI11::CLI11
+target_link_libraries(convoy-launch PRIVATE convoy::comms convoy::runtime convoy::sim convoy::config convoy::hal_mock CLI11::CLI11
                       convoy_warnings)
 add_dependencies(convoy-launch convoyd)
 install(TARGETS convoy-launch RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -35,6 +35,7 @@
 #include <nlohmann/json.hpp>
 
 #include "convoy/comms/dds_link.hpp"
+#include "convoy/runtime/realtime.hpp"
 #include "convoy/config/truck_config.hpp"
 #include "convoy/hal/mock/geometry.hpp"
 #include "convoy/sim/scenario.hpp"
@@ -51,11 +52,7 @@ constexpr int kExitUsage = 2;
 std::atomic<bool> g_interrupted{false};
 void on_signal(int) { g_interrupted = true; }
 
-std::int64_t real_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+using runtime::realtime_ns;
 
 struct Event {
   enum Kind { kKill, kCut } kind;
@@ -365,7 +362,7 @@ int main(int argc, char** argv) {
     for (const auto& e : events) first_event = std::min(first_event, e.t0);
 
     const auto t_start = Clock::now();
-    const std::int64_t start_real = real_ns();
+    const std::int64_t start_real = realtime_ns();
     auto footprint = [&](const comms::TruthState& s) {
       const hal::mock::Vec2 f(std::cos(s.yaw), std::sin(s.yaw));
       return hal::mock::Box{hal::mock::Vec2(s.px, s.py) + 0.5 * wheelbase * f, s.yaw, 0.5 * 0.57, 0.5 * 0.30};
@@ -385,7 +382,7 @@ int main(int argc, char** argv) {
       for (auto& e : events) {
         if (!e.started && t >= e.t0) {
           e.started = true;
-          e.real_at = real_ns();
+          e.real_at = realtime_ns();
           if (e.kind == Event::kKill) {
             Truck& tr = trucks[static_cast<std::size_t>(e.truck - 1)];
             tr.killed_by_us = true;
@@ -408,14 +405,14 @@ int main(int argc, char** argv) {
         comms::LeaderCmd c;
         c.convoy_id = convoy_id;
         c.seq = ++cmd_seq;
-        c.sample_time_ns = real_ns();
+        c.sample_time_ns = realtime_ns();
         c.kind = 0;
         c.target_speed = sim::target_speed_at(sc, t);
         (void)link.publish(c);
       }
 
       // The checker, on ground truth.
-      const std::int64_t now = real_ns();
+      const std::int64_t now = realtime_ns();
       for (int n = link.take_truth(buf.data(), static_cast<int>(buf.size())); n > 0;
            n = link.take_truth(buf.data(), static_cast<int>(buf.size()))) {
         for (int k = 0; k < n; ++k) {

@@ -31,17 +31,14 @@
 #include <nlohmann/json.hpp>
 
 #include "convoy/comms/dds_link.hpp"
+#include "convoy/runtime/realtime.hpp"
 #include "convoy/runtime/mode_machine.hpp"
 
 namespace {
 
 using namespace convoy;
 
-std::int64_t real_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+using runtime::realtime_ns;
 
 // Parses one stdin line into the command; returns an error text or "".
 std::string apply(const std::string& line, comms::LeaderCmd& cmd, bool& quit) {
@@ -195,14 +192,14 @@ int main(int argc, char** argv) {
         const auto& s = buf[static_cast<std::size_t>(k)];
         if (s.convoy_id != convoy_id) continue;
         last[s.truck] = s;
-        last_seen[s.truck] = real_ns();
+        last_seen[s.truck] = realtime_ns();
       }
     }
     if (t >= next_send) {
       next_send = t + 0.5;
       std::lock_guard<std::mutex> lock(mu);
       cmd.seq = seq;
-      cmd.sample_time_ns = real_ns();
+      cmd.sample_time_ns = realtime_ns();
       (void)link->publish(cmd);
     }
     if (!json && t >= next_show) {
@@ -213,7 +210,7 @@ int main(int argc, char** argv) {
       for (const auto& [truck, s] : last) {
         std::printf("  truck %2d  %-15s v %5.2f m/s  v_t %5.2f  (%8.2f, %8.2f)  s %8.1f m  age %5.0f ms%s\n", truck,
                     runtime::to_string(static_cast<runtime::RunMode>(s.mode)), s.speed, s.target_speed, s.px, s.py,
-                    s.path_s, static_cast<double>(real_ns() - s.sample_time_ns) * 1e-6, s.faults ? "  FAULT FLAGS" : "");
+                    s.path_s, static_cast<double>(realtime_ns() - s.sample_time_ns) * 1e-6, s.faults ? "  FAULT FLAGS" : "");
       }
       std::fflush(stdout);
     }
@@ -229,7 +226,7 @@ int main(int argc, char** argv) {
                         {"target_speed", s.target_speed},
                         {"px", s.px},
                         {"py", s.py},
-                        {"age_ms", static_cast<double>(real_ns() - last_seen[truck]) * 1e-6}});
+                        {"age_ms", static_cast<double>(realtime_ns() - last_seen[truck]) * 1e-6}});
     }
     std::printf("%s\n", nlohmann::json{{"trucks", trucks}, {"bad_lines", bad_lines}, {"commands_sent", seq}}.dump().c_str());
   }

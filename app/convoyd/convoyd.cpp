@@ -91,7 +91,6 @@ struct EgoSample {
   double speed_measured = 0.0;  // motor controller's wheel speed [m/s]
   double steer_measured = 0.0;  // servo angle [rad]
   std::uint32_t faults = 0;
-  std::int64_t read_ns = 0;
 };
 
 struct CommandSample {
@@ -303,7 +302,6 @@ void hal_task(Shared& sh, Setup& su) {
       ego.faults = ms.faults;
     }
     if (su.vehicle->read(ego.odom) == hal::HalStatus::kOk) {
-      ego.read_ns = now_ns();
       sh.ego.store(ego);
     }
     const auto& tr = su.vehicle->truth();
@@ -355,7 +353,6 @@ void control_task(Shared& sh, Setup& su) {
   bool have_ego = false;
   double target_speed = 0.0;
   bool ever_commanded = false;
-  std::array<control::State, kMaxPlan> plan{};
 
   periodic(sh, TaskId::kControl, su.control_period_ns, spec.budget_ns, [&](std::int64_t release) {
     const double t = seconds_since(sh, release);
@@ -428,10 +425,7 @@ void control_task(Shared& sh, Setup& su) {
     if (mode != before) {
       const std::size_t k = sh.mode_change_count.load(std::memory_order_relaxed);
       if (k < kMaxModeChanges) {
-        timespec rt{};
-        clock_gettime(CLOCK_REALTIME, &rt);
-        sh.mode_changes[k] = {t, static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec, before, mode,
-                              machine.reason()};
+        sh.mode_changes[k] = {t, runtime::realtime_ns(), before, mode, machine.reason()};
         sh.mode_change_count.store(k + 1, std::memory_order_release);
       }
       if (before == RunMode::kSafeStop) reset_pending = 0;
@@ -492,8 +486,7 @@ void control_task(Shared& sh, Setup& su) {
 
     PlanSnapshot& ps = sh.plan.write_slot();
     ps.t = t;
-    ps.n = su.stack->plan(plan);
-    std::copy_n(plan.begin(), ps.n, ps.x.begin());
+    ps.n = su.stack->plan(ps.x);
     sh.plan.publish();
 
     const std::int64_t end = now_ns();
@@ -845,11 +838,7 @@ int run(const Options& o) {
   getrusage(RUSAGE_SELF, &ru0);
   const std::int64_t allocs0 = runtime::alloc::process_count();
   sh->t0_ns = now_ns() + 2'000'000;
-  {
-    timespec rt{};
-    clock_gettime(CLOCK_REALTIME, &rt);
-    sh->t0_real_ns = static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec + 2'000'000;
-  }
+  sh->t0_real_ns = runtime::realtime_ns() + 2'000'000;
   sh->hb_release_ns = sh->t0_ns + runtime::task(TaskId::kControl).offset_ns - su.control_period_ns;
   sh->hb_end_ns = sh->t0_ns + runtime::task(TaskId::kControl).offset_ns;
   g_armed.store(true, std::memory_order_release);
@@ -1000,6 +989,7 @@ int run(const Options& o) {
       j["leader_commands_rejected"] = sh->leader_commands_rejected.load();
     }
     j["log_dropped"] = sh->log.dropped();
+    j["seqlock_misses"] = sh->seqlock_misses.load();  // ego reads that gave no consistent copy
     j["hal_send_errors"] = sh->hal_send_errors.load();
     j["nonfinite_commands"] = sh->nonfinite_commands.load();
     j["shutdown_stop_commands"] = sh->shutdown_stops.load();

@@ -17,6 +17,13 @@ namespace convoy::runtime {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
+// CLOCK_REALTIME [ns]: message sample times between trucks (their clocks are synced).
+[[nodiscard]] inline std::int64_t realtime_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
 // What the process set-up achieved; each refusal is one warning line, never fatal: a
 // laptop without privileges still runs, just without real-time guarantees.
 struct ProcessSetup {
