@@ -208,9 +208,11 @@ int main(int argc, char** argv) {
       std::printf("t=%6.1f s  command: %s %.2f m/s%s\n", t, cmd.kind == 1 ? "joystick" : "target", cmd.target_speed,
                   cmd.waypoints.empty() ? "" : (" on " + std::to_string(cmd.waypoints.size()) + " waypoints").c_str());
       for (const auto& [truck, s] : last) {
-        std::printf("  truck %2d  %-15s v %5.2f m/s  v_t %5.2f  (%8.2f, %8.2f)  s %8.1f m  age %5.0f ms%s\n", truck,
+        std::printf("  truck %2d  %-15s v %5.2f m/s  v_t %5.2f  (%8.2f, %8.2f)  s %8.1f m  age %5.0f ms%s%s\n", truck,
                     runtime::to_string(static_cast<runtime::RunMode>(s.mode)), s.speed, s.target_speed, s.px, s.py,
-                    s.path_s, static_cast<double>(realtime_ns() - s.sample_time_ns) * 1e-6, s.faults ? "  FAULT FLAGS" : "");
+                    s.path_s, static_cast<double>(realtime_ns() - s.sample_time_ns) * 1e-6,
+                    s.mission_seq ? (" mission " + std::to_string(s.mission_seq)).c_str() : "",
+                    s.faults ? "  FAULT FLAGS" : "");
       }
       std::fflush(stdout);
     }
@@ -226,6 +228,7 @@ int main(int argc, char** argv) {
                         {"target_speed", s.target_speed},
                         {"px", s.px},
                         {"py", s.py},
+                        {"mission", s.mission_seq},
                         {"age_ms", static_cast<double>(realtime_ns() - last_seen[truck]) * 1e-6}});
     }
     std::printf("%s\n", nlohmann::json{{"trucks", trucks}, {"bad_lines", bad_lines}, {"commands_sent", seq}}.dump().c_str());

@@ -8,6 +8,7 @@ vehicle:
   accel_min: -6.0          # [m/s^2] strongest braking, allowed [-15, -0.1]
   accel_max: 4.0           # [m/s^2] strongest acceleration, allowed [0.1, 15]
   steer_max: 0.45          # [rad] steering limit, symmetric, allowed [0.05, 0.8]
+  speed_max: 10.0          # [m/s] fastest speed ever commanded (faster station commands are clamped), allowed [0.5, 12]
 
 control:
   period_s: 0.02           # [s] control period and model step, allowed [0.005, 0.2]

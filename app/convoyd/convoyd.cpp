@@ -156,7 +156,7 @@ struct Shared {
   runtime::Seqlock<TruthSample> truth;    // hal_io -> comms: mock ground truth
   runtime::Seqlock<LeaderIn> leader_cmd;  // comms -> control (truck 1)
   runtime::TripleBuffer<control::Path> mission;  // comms -> control: a new mission path (truck 1)
-  std::atomic<std::uint32_t> missions_received{0}, missions_rejected{0}, leader_commands_rejected{0};
+  std::atomic<std::uint32_t> missions_received{0}, missions_rejected{0}, leader_commands_rejected{0}, leader_commands_clamped{0};
   runtime::SpscRing<LogRecord, 4096> log;
   runtime::TripleBuffer<PlanSnapshot> plan;
 
@@ -277,7 +277,7 @@ hal::ActuatorCommand within_limits(hal::ActuatorCommand c, const control::Contro
     sh.nonfinite_commands.fetch_add(1, std::memory_order_relaxed);
     return {0.0, 0.0};
   }
-  c.speed = std::clamp(c.speed, 0.0, 10.0);
+  c.speed = std::clamp(c.speed, 0.0, p.vehicle.speed_max);
   c.steer = std::clamp(c.steer, -p.vehicle.steer_max, p.vehicle.steer_max);
   return c;
 }
@@ -509,7 +509,8 @@ void comms_task(Shared& sh, Setup& su) {
   std::uint32_t seq = 0;
   std::uint64_t own_version = 0;
   double last_sample_t = -1.0;
-  std::uint32_t mission_seq = 0;
+  std::uint32_t mission_seq = 0;     // the last mission offered
+  std::uint32_t mission_driven = 0;  // the last mission accepted, reported to the station
   comms::LeaderCmd cmd;
   cmd.waypoints.reserve(512);
   periodic(sh, TaskId::kComms, su.control_period_ns, spec.budget_ns, [&](std::int64_t) {
@@ -536,6 +537,7 @@ void comms_task(Shared& sh, Setup& su) {
       w.target_speed = own.target_speed;
       w.mode = own.mode;
       w.faults = own.faults;
+      w.mission_seq = mission_driven;
       (void)su.link->publish(w);
     }
     TruthSample tr;
@@ -558,9 +560,14 @@ void comms_task(Shared& sh, Setup& su) {
                        (cmd.kind == 0 || cmd.kind == 1);
     if (got && !valid) sh.leader_commands_rejected.fetch_add(1, std::memory_order_relaxed);
     if (valid) {
-      // Steering beyond this truck's limit is clamped to it, not refused.
-      const double steer_max = su.cfg.controller.vehicle.steer_max;
-      sh.leader_cmd.store({cmd.kind, cmd.target_speed, std::clamp(cmd.steer, -steer_max, steer_max), now_ns()});
+      // Speed and steering beyond this truck's limits are clamped to them, not refused
+      // (the wire allows 12 m/s, the fastest any truck may be configured for); counted.
+      const auto& veh = su.cfg.controller.vehicle;
+      if (cmd.target_speed > veh.speed_max || std::abs(cmd.steer) > veh.steer_max) {
+        sh.leader_commands_clamped.fetch_add(1, std::memory_order_relaxed);
+      }
+      sh.leader_cmd.store({cmd.kind, std::min(cmd.target_speed, veh.speed_max),
+                           std::clamp(cmd.steer, -veh.steer_max, veh.steer_max), now_ns()});
       if (cmd.kind == 0 && !cmd.waypoints.empty() && cmd.seq != mission_seq) {
         mission_seq = cmd.seq;
         // A new mission: waypoints through the same spline as scenario files. Not the
@@ -576,7 +583,10 @@ void comms_task(Shared& sh, Setup& su) {
           control::Path& next = sh.mission.write_slot();
           sim::build_path(mission_spec, next);
           ok = next.usable();
-          if (ok) sh.mission.publish();
+          if (ok) {
+            sh.mission.publish();
+            mission_driven = cmd.seq;
+          }
         }
         (ok ? sh.missions_received : sh.missions_rejected).fetch_add(1, std::memory_order_relaxed);
       }
@@ -728,6 +738,7 @@ Setup init(const Options& o) {
     }
     lc.convoy_id = o.convoy_id;
     lc.self = rp.truck_index;
+    lc.convoy_size = rp.convoy_size;
     lc.deadline_s = 3.0 * su.cfg.controller.dt;
     lc.write_truth = true;
     lc.read_leader_command = rp.truck_index == 1;
@@ -987,6 +998,7 @@ int run(const Options& o) {
       j["missions_received"] = sh->missions_received.load();
       j["missions_rejected"] = sh->missions_rejected.load();
       j["leader_commands_rejected"] = sh->leader_commands_rejected.load();
+      j["leader_commands_clamped"] = sh->leader_commands_clamped.load();
     }
     j["log_dropped"] = sh->log.dropped();
     j["seqlock_misses"] = sh->seqlock_misses.load();  // ego reads that gave no consistent copy

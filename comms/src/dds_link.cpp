@@ -3,6 +3,8 @@
 #include <time.h>
 
 #include <cstring>
+#include <string>
+#include <vector>
 
 #include <dds/dds.h>
 
@@ -31,7 +33,7 @@ using Qos = std::unique_ptr<dds_qos_t, QosDeleter>;
 
 struct DdsLink::Impl {
   LinkConfig cfg;
-  dds_entity_t domain = 0, participant = 0, publisher = 0, subscriber = 0;
+  dds_entity_t domain = 0, participant = 0, publisher = 0, subscriber = 0, state_publisher = 0, state_subscriber = 0;
   dds_entity_t state_topic = 0, truth_topic = 0, command_topic = 0;
   dds_entity_t state_writer = 0, state_reader = 0, truth_writer = 0, truth_reader = 0;
   dds_entity_t command_writer = 0, command_reader = 0;
@@ -88,7 +90,7 @@ struct DdsLink::Impl {
         writer_of[s.truck].store(infos[i].publication_handle, std::memory_order_release);
       }
       out[k++] = {s.truck, s.convoy_id, s.seq, s.sample_time_ns, s.publish_time_ns, s.px, s.py, s.yaw, s.speed,
-                  s.steer, s.accel, s.path_s, s.target_speed, s.mode, s.faults};
+                  s.steer, s.accel, s.path_s, s.target_speed, s.mode, s.faults, s.mission_seq};
     }
     return k;
   }
@@ -122,6 +124,27 @@ DdsLink::DdsLink(const LinkConfig& c) : impl_(std::make_unique<Impl>()) {
   m.publisher = check(dds_create_publisher(m.participant, pq.get(), nullptr), "publisher");
   m.subscriber = check(dds_create_subscriber(m.participant, pq.get(), nullptr), "subscriber");
 
+  // States travel in one partition per truck, "convoy-<id>.truck-<i>": truck i reads
+  // only i-1 and i+1, so DDS matches (and sends each sample to) just those two readers
+  // and the observers, instead of every truck of the convoy. Observers read all of them.
+  const auto truck_partition = [&](int i) { return partition + ".truck-" + std::to_string(i); };
+  Qos spq(dds_create_qos());
+  const std::string own = truck_partition(c.self);
+  dds_qset_partition1(spq.get(), own.c_str());
+  if (c.write_state) m.state_publisher = check(dds_create_publisher(m.participant, spq.get(), nullptr), "state publisher");
+  std::vector<std::string> heard;
+  if (c.self <= 0) {
+    heard.push_back(partition + ".truck-*");
+  } else {
+    if (c.self > 1) heard.push_back(truck_partition(c.self - 1));
+    if (c.convoy_size <= 0 || c.self < c.convoy_size) heard.push_back(truck_partition(c.self + 1));
+  }
+  std::vector<const char*> heard_c;
+  for (const auto& h : heard) heard_c.push_back(h.c_str());
+  Qos ssq(dds_create_qos());
+  dds_qset_partition(ssq.get(), static_cast<std::uint32_t>(heard_c.size()), heard_c.data());
+  if (c.read_state) m.state_subscriber = check(dds_create_subscriber(m.participant, ssq.get(), nullptr), "state subscriber");
+
   // The state stream: periodic, latest value only.
   Qos sq(dds_create_qos());
   dds_qset_reliability(sq.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
@@ -131,13 +154,13 @@ DdsLink::DdsLink(const LinkConfig& c) : impl_(std::make_unique<Impl>()) {
   dds_qset_ignorelocal(sq.get(), DDS_IGNORELOCAL_PARTICIPANT);
   m.state_topic = check(dds_create_topic(m.participant, &convoy_msg_NeighbourState_desc, "convoy_state", sq.get(), nullptr),
                         "topic convoy_state");
-  if (c.write_state) m.state_writer = check(dds_create_writer(m.publisher, m.state_topic, sq.get(), nullptr), "state writer");
+  if (c.write_state) m.state_writer = check(dds_create_writer(m.state_publisher, m.state_topic, sq.get(), nullptr), "state writer");
   if (c.read_state) {
     m.listener = dds_create_listener(&m);
     dds_lset_requested_deadline_missed(m.listener, &Impl::on_deadline);
     dds_lset_liveliness_changed(m.listener, &Impl::on_liveliness);
     if (c.on_states) dds_lset_data_available(m.listener, &Impl::on_data);
-    m.state_reader = check(dds_create_reader(m.subscriber, m.state_topic, sq.get(), m.listener), "state reader");
+    m.state_reader = check(dds_create_reader(m.state_subscriber, m.state_topic, sq.get(), m.listener), "state reader");
   }
 
   // Commands: reliable, the newest one counts, late joiners get it.
@@ -190,6 +213,7 @@ bool DdsLink::publish(const WireState& s) {
   m.target_speed = s.target_speed;
   m.mode = s.mode;
   m.faults = s.faults;
+  m.mission_seq = s.mission_seq;
   if (dds_write(impl_->state_writer, &m) != DDS_RETCODE_OK) {
     impl_->write_errors.fetch_add(1, std::memory_order_relaxed);
     return false;

@@ -62,6 +62,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     m.target_speed = take<double>(p, end);
     m.mode = take<std::uint8_t>(p, end);
     m.faults = take<std::uint32_t>(p, end);
+    m.mission_seq = take<std::uint32_t>(p, end);
     const auto step = static_cast<std::int64_t>(take<std::uint16_t>(p, end)) * 100'000;  // up to 6.5 s
     mono += step;
     real += step;

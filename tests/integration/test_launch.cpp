@@ -129,7 +129,11 @@ TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
                             .c_str(),
                         "w");
   ASSERT_NE(st, nullptr);
-  sleep(4);
+  sleep(3);
+  std::fputs("speed 11.5\n", st);  // beyond truck 1's vehicle.speed_max (10): clamped, not refused
+  std::fflush(st);
+  sleep(2);
+  // Sequence numbers: 1 the initial speed, 2 speed 11.5, 3 speed 3, 4 the mission.
   std::fputs("speed 3\nfly away\nwaypoints 0,0 10,0 20,5 30,5\n", st);
   std::fflush(st);
   const int rc = pclose(st);
@@ -143,10 +147,13 @@ TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
   ASSERT_EQ(last["trucks"].size(), 1u);
   EXPECT_EQ(last["trucks"][0]["mode"], "CONVOY");
   EXPECT_DOUBLE_EQ(last["trucks"][0]["target_speed"].get<double>(), 3.0);  // v_t as truck 1 knows it
+  EXPECT_EQ(last["trucks"][0]["mission"], 4);  // truck 1 says which mission it drives
   std::ifstream tj(json);
   ASSERT_TRUE(tj) << json;
   const auto report = nlohmann::json::parse(tj);
   EXPECT_EQ(report["missions_received"], 1);
+  EXPECT_GE(report["leader_commands_clamped"].get<int>(), 1);
+  EXPECT_EQ(report["leader_commands_rejected"], 0);
   EXPECT_LT(report["vehicle"]["speed"].get<double>(), 0.5);  // station silent for 3 s: stopped
 }
 

@@ -35,6 +35,7 @@ struct LinkConfig {
   std::string config_uri;        // Cyclone XML: "file:///..." or inline XML; empty = Cyclone's default
   std::uint32_t convoy_id = 1;
   int self = 1;                  // our index (1-based); 0 = an observer (station, checker)
+  int convoy_size = 0;           // trucks in the convoy; 0 = unknown (then truck self+1 is read too)
   double deadline_s = 0.06;      // DDS deadline on the state stream [s]
   double lease_s = 0.5;          // liveliness lease [s]
   bool write_state = true;

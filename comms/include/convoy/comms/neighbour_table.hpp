@@ -21,6 +21,7 @@ struct WireState {
   double px = 0, py = 0, yaw = 0, speed = 0, steer = 0, accel = 0, path_s = 0, target_speed = 0;
   std::uint8_t mode = 0;
   std::uint32_t faults = 0;
+  std::uint32_t mission_seq = 0;    // the station's mission being driven (0: the configured path)
 };
 
 enum class Reject : std::uint8_t {
