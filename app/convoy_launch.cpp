@@ -524,6 +524,8 @@ int main(int argc, char** argv) {
           info["rt_allocations_after_init"] = j["rt_allocations_after_init"];
           info["final_mode"] = j["final_mode"];
           info["final_speed"] = j["vehicle"]["speed"];
+          info["dds_receive_thread"] = j.value("dds_receive_thread", "");
+          info["link_latency_p50_us"] = j["link_latency_us"]["p50"];
           collisions += j["vehicle"]["collisions"].get<int>();  // walls and columns, in its own world
           for (const auto& task : j["tasks"]) {
             if (task["name"] == "control") info["control_missed_deadlines"] = task["missed_deadlines"];

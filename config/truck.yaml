@@ -17,3 +17,4 @@ runtime:
   fallbacks_to_stop: 25    # [periods] fallback periods in a row that latch SAFE_STOP, allowed [1, 1000]
   stop_decel: 3.0          # [m/s^2] deceleration of a controlled stop, allowed [0.5, 10]
   shutdown_stop_s: 0.2     # [s] on SIGINT/SIGTERM the stop command is repeated this long, allowed [0, 5]
+  dds_receive_priority: 55 # [-] SCHED_FIFO priority of the DDS receive thread, below control's 80; 0 leaves it SCHED_OTHER, as does a process without CAP_SYS_NICE (with a warning), allowed [0, 79]

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <memory>
@@ -211,6 +212,7 @@ struct Setup {
   std::FILE* log = nullptr;  // log_file.get()
   bool status = false;
   std::unique_ptr<comms::DdsLink> link;  // null with --comms off
+  std::string dds_receive_sched;          // what Cyclone's receive thread was asked to run at
   std::unique_ptr<comms::NeighbourTable> table;
   std::unique_ptr<ReceiveContext> receive = std::make_unique<ReceiveContext>();  // stable address
   std::uint32_t link_convoy_id = 1;
@@ -735,6 +737,28 @@ Setup init(const Options& o) {
     if (!o.dds_config.empty()) {
       if (!std::ifstream(o.dds_config)) throw StartupError{o.dds_config + ": cannot open the DDS configuration"};
       lc.config_uri = "file://" + o.dds_config;
+    } else if (const char* env = std::getenv("CYCLONEDDS_URI"); env && *env) {
+      lc.config_uri = env;  // what Cyclone would have read; the fragment below adds to it
+    }
+    // Neighbour states are delivered on Cyclone's receive thread: on a loaded truck it
+    // must not wait behind SCHED_OTHER work (measured: README). Cyclone creates that thread
+    // itself and fails to start when its scheduling is refused, so ask only when granted.
+    // One receive thread: unicast reception would otherwise run on a second thread that
+    // this setting does not reach.
+    const int rx_prio = rp.dds_receive_priority;
+    if (rx_prio > 0 && runtime::fifo_permitted(rx_prio)) {
+      const std::string fragment =
+          "<Threads><Thread name=\"recv\"><Scheduling><Class>realtime</Class><Priority>" + std::to_string(rx_prio) +
+          "</Priority></Scheduling></Thread></Threads><Internal><MultipleReceiveThreads>false</MultipleReceiveThreads>"
+          "</Internal>";
+      lc.config_uri = lc.config_uri.empty() ? fragment : lc.config_uri + "," + fragment;
+      su.dds_receive_sched = "SCHED_FIFO " + std::to_string(rx_prio);
+    } else if (rx_prio > 0) {
+      su.dds_receive_sched = "SCHED_OTHER";
+      std::fprintf(stderr, "convoyd: warning: DDS receive thread: SCHED_FIFO %d not permitted (no CAP_SYS_NICE), "
+                           "running SCHED_OTHER\n", rx_prio);
+    } else {
+      su.dds_receive_sched = "SCHED_OTHER";
     }
     lc.convoy_id = o.convoy_id;
     lc.self = rp.truck_index;
@@ -994,6 +1018,7 @@ int run(const Options& o) {
                               {"mean", sh->link_latency.mean_us()},
                               {"samples", sh->link_latency.count()}};
       j["not_neighbour_samples"] = su.table->not_neighbour();
+      j["dds_receive_thread"] = su.dds_receive_sched;
       j["dds_write_errors"] = dds_write_errors;
       j["missions_received"] = sh->missions_received.load();
       j["missions_rejected"] = sh->missions_rejected.load();

@@ -7,9 +7,11 @@
        neighbours that match, so a mesh node does not rebroadcast every truck's state.
      * 1400-byte messages: no IP fragmentation over Wi-Fi, where one lost fragment
        loses the sample.
-     * The receive thread (one: MultipleReceiveThreads false) runs SCHED_FIFO 55 (below convoyd's guard, hal_io and control): a loaded
-       Jetson must not delay neighbour states. Needs CAP_SYS_NICE (the systemd unit
-       grants it); without it Cyclone refuses to start and convoyd says so.
+     * One receive thread (MultipleReceiveThreads false). convoyd runs it at SCHED_FIFO
+       runtime.dds_receive_priority (config/truck.yaml, 55: below guard, hal_io and
+       control) when it may (the systemd unit grants CAP_SYS_NICE), so that a loaded
+       Jetson does not delay neighbour states; it adds that to this file itself, because
+       Cyclone refuses to start at all when a priority written here is not granted.
      The domain id comes from the process (convoyd - -domain), hence id="any". -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain id="any">
@@ -20,11 +22,6 @@
       <AllowMulticast>spdp</AllowMulticast>
       <MaxMessageSize>1400B</MaxMessageSize>
     </General>
-    <Threads>
-      <Thread name="recv">
-        <Scheduling><Class>realtime</Class><Priority>55</Priority></Scheduling>
-      </Thread>
-    </Threads>
     <Internal>
       <!-- One receive thread for all sockets: the one the scheduling settings reach. -->
       <MultipleReceiveThreads>false</MultipleReceiveThreads>

@@ -38,6 +38,9 @@ const BasicParamSpec<R> kRuntimeSchema[] = {
     {"runtime.shutdown_stop_s", 1, false, 0.0, 5.0, "s",
      "on SIGINT/SIGTERM, the stop command is repeated this long before exit",
      [](R& p, const double* v) { p.shutdown_stop_s = v[0]; }},
+    {"runtime.dds_receive_priority", 1, true, 0, 79, "-",
+     "SCHED_FIFO priority of the DDS receive thread, below control's 80 (0: leave it SCHED_OTHER)",
+     [](R& p, const double* v) { p.dds_receive_priority = static_cast<int>(v[0]); }},
 };
 
 const char* const kOtherKeys[] = {"controller_file"};

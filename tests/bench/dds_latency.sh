@@ -5,9 +5,18 @@
 #
 # In the same window on this machine: convoy-launch runs TRUCKS convoyd on loopback and
 # each truck records publish-to-receive latency of its neighbours' states (stamped at
-# dds_write, taken in the DDS data-available listener); ddsperf ping/pong at the same
-# 50 Hz with the same loopback configuration gives Cyclone's own round trip, halved for
-# one way. Results in out/dds-latency/.
+# dds_write, taken in the DDS data-available listener). At the same time, with the same
+# loopback configuration and at the same 50 Hz, Cyclone's own tool two ways:
+#   * ddsperf ping/pong: the round trip, halved. ddsperf prints it already halved (its
+#     process_pong records (now - ping timestamp) / 2), so its 50% and 99% columns are
+#     used as printed. Half a round trip averages a cold leg (the pong's CPU idle since
+#     the last ping) and a warm one (the ping's CPU idle only while the pong was on its
+#     way), so it is below a cold one-way figure.
+#   * ddsperf pub with two `sub -l` (best effort): one way, write timestamp to receive on
+#     the same clock, the quantity convoyd measures, with a middle truck's fan-out of two
+#     readers (the second one reached waits for the first send); in a domain of its own,
+#     as ddsperf requires every ddsperf in a domain to match all its endpoints.
+# Results in out/dds-latency/.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 seconds=${1:-30}
@@ -17,35 +26,55 @@ for tool in ddsperf jq; do
 done
 launch=build/default/app/convoy-launch
 [ -x "$launch" ] || { echo "$0: $launch missing; build first" >&2; exit 2; }
+[ "$seconds" -ge 16 ] || { echo "$0: SECONDS must be at least 16" >&2; exit 2; }
 out=out/dds-latency
 rm -rf "$out" && mkdir -p "$out"
 
 export CYCLONEDDS_URI="file://$PWD/config/dds/loopback.xml"
-ddsperf -D "$((seconds + 2))" pong > "$out/pong.txt" 2>&1 &
-pong=$!
-trap 'kill $pong 2>/dev/null || true' EXIT
+pids=()
+trap 'kill "${pids[@]}" 2>/dev/null || true' EXIT
 "$launch" --trucks "$trucks" --duration "$seconds" --out "$out/launch" > "$out/launch.txt" 2>&1 &
 launch_pid=$!
 sleep 2
-ddsperf -D "$((seconds - 4))" ping 50Hz > "$out/ping.txt" 2>&1
+window=$((seconds - 4))
+ddsperf -D "$((window + 1))" pong > "$out/pong.txt" 2>&1 &
+pids+=($!)
+for k in 1 2; do
+  ddsperf -i 1 -u -l -D "$((window + 1))" sub > "$out/sub$k.txt" 2>&1 &
+  pids+=($!)
+done
+ddsperf -i 1 -u -D "$window" pub 50Hz > "$out/pub.txt" 2>&1 &
+pids+=($!)
+ddsperf -D "$window" ping 50Hz > "$out/ping.txt" 2>&1
 wait "$launch_pid"
+for p in "${pids[@]}"; do wait "$p" || true; done
 
-# ddsperf prints per-second round-trip figures; one way = half of them.
-field() {  # all values following the label $1 on the per-second latency lines
-  awk -v key="$1" '/ size .* 50% /{ for (i = 1; i <= NF; i++) if ($i == key) print $(i+1) + 0 }' "$out/ping.txt"
+# Per-second latency lines of ddsperf: "... 50% X ... 99% Y ... cnt N".
+field() {  # file, line pattern, label: every value following the label on those lines
+  awk -v pat="$2" -v key="$3" '$0 ~ pat { for (i = 1; i <= NF; i++) if ($i == key) print $(i+1) + 0 }' "$1"
 }
-n=$(field 50% | wc -l)
-d50=$(field 50% | sort -g | awk -v n="$n" 'NR == int((n + 1) / 2) { printf "%.0f", $1 / 2 }')
-d99=$(field 99% | sort -g | tail -1 | awk '{ printf "%.0f", $1 / 2 }')
-dn=$(field cnt | awk '{ s += $1 } END { print s + 0 }')
+median() { sort -g | awk '{ a[NR] = $1 } END { if (NR) printf "%.0f", a[int((NR + 1) / 2)] }'; }
+largest() { sort -g | tail -1 | awk '{ printf "%.0f", $1 }'; }
+total() { awk '{ s += $1 } END { print s + 0 }'; }
+pp50=$(field "$out/ping.txt" ' size .* 50% ' 50% | median)
+pp99=$(field "$out/ping.txt" ' size .* 50% ' 99% | largest)
+ppn=$(field "$out/ping.txt" ' size .* 50% ' cnt | total)
+ps50=$(cat "$out"/sub1.txt "$out"/sub2.txt | field /dev/stdin ' sublat ' 50% | median)
+ps99=$(cat "$out"/sub1.txt "$out"/sub2.txt | field /dev/stdin ' sublat ' 99% | largest)
+psn=$(cat "$out"/sub1.txt "$out"/sub2.txt | field /dev/stdin ' sublat ' cnt | total)
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else printf "-" }'; }
 
 {
   echo "publish -> receive latency [us], ${seconds} s, ${trucks} trucks on loopback, $(nproc) CPUs"
-  printf '%-34s %6s %6s %8s\n' "" p50 p99 samples
+  printf '%-36s %6s %6s %8s %10s %10s\n' "" p50 p99 samples "/ pingpong" "/ pub-sub"
   for f in "$out"/launch/truck*.json; do
-    printf '%-34s %6s %6s %8s\n' "convoyd $(jq -r '"truck \(.truck)"' "$f") (its neighbours)" \
-      "$(jq -r '.link_latency_us.p50' "$f")" "$(jq -r '.link_latency_us.p99' "$f")" "$(jq -r '.link_latency_us.samples' "$f")"
+    p50=$(jq -r '.link_latency_us.p50' "$f")
+    printf '%-36s %6s %6s %8s %10s %10s\n' "convoyd $(jq -r '"truck \(.truck)"' "$f") (its neighbours)" \
+      "$p50" "$(jq -r '.link_latency_us.p99' "$f")" "$(jq -r '.link_latency_us.samples' "$f")" \
+      "$(ratio "$p50" "$pp50")" "$(ratio "$p50" "$ps50")"
   done
-  printf '%-34s %6s %6s %8s\n' "ddsperf ping/pong 50 Hz, RTT/2" "$d50" "$d99" "$dn"
-  echo "(ddsperf: median of its per-second p50, largest per-second p99)"
+  printf '%-36s %6s %6s %8s\n' "ddsperf ping/pong, round trip / 2" "$pp50" "$pp99" "$ppn"
+  printf '%-36s %6s %6s %8s\n' "ddsperf pub -> 2 sub -l, one way" "$ps50" "$ps99" "$psn"
+  echo "(ddsperf: median of its per-second p50, largest per-second p99; receive thread:" \
+       "$(jq -r '.dds_receive_thread' "$out"/launch/truck1.json) in convoyd, SCHED_OTHER in ddsperf)"
 } | tee "$out/summary.txt"

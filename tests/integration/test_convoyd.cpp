@@ -37,9 +37,12 @@ std::string tmp(const std::string& name) {
 }
 
 // Runs convoyd with `args`; with signal_after_s > 0 sends `sig` that long after start.
-Result run_convoyd(std::vector<std::string> args, double signal_after_s = 0.0, int sig = SIGTERM) {
+// `wrapper` (absolute path first) runs convoyd under another program.
+Result run_convoyd(std::vector<std::string> args, double signal_after_s = 0.0, int sig = SIGTERM,
+                   std::vector<std::string> wrapper = {}) {
   const std::string out = tmp("stdout"), err = tmp("stderr");
   args.insert(args.begin(), CONVOYD_PATH);
+  args.insert(args.begin(), wrapper.begin(), wrapper.end());
   const pid_t pid = fork();
   if (pid == 0) {
     const int fo = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -94,6 +97,25 @@ TEST(Convoyd, BadConfigNamesFileLineAndKeyAndNeverArms) {
             std::string::npos)
       << r.err;
   EXPECT_EQ(r.out.find("after init"), std::string::npos);  // never reached the run switch
+}
+
+// A laptop or a unit without CAP_SYS_NICE: every thread, Cyclone's receive thread
+// included, falls back to SCHED_OTHER with a warning, and DDS still starts (a priority
+// written into the Cyclone XML would make Cyclone refuse to start at all).
+TEST(Convoyd, WithoutCapSysNiceEveryThreadRunsSchedOtherAndSaysSo) {
+  const std::string setpriv = "/usr/bin/setpriv";
+  if (access(setpriv.c_str(), X_OK) != 0) GTEST_SKIP() << "no " << setpriv;
+  const std::string json = tmp("nocap.json");
+  const Result r = run_convoyd({"--hal", "mock", "--profile", "1.5", "--profile-json", json, "--dds-config",
+                                kConfigDir + "/dds/mesh.xml", "--domain", "74", "--convoy-id", std::to_string(getpid())},
+                               0.0, SIGTERM, {setpriv, "--bounding-set", "-sys_nice", "--inh-caps", "-sys_nice"});
+  if (r.exit_code == 127 || r.err.find("setpriv:") != std::string::npos) GTEST_SKIP() << "setpriv refused: " << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("DDS receive thread: SCHED_FIFO 55 not permitted"), std::string::npos) << r.err;
+  const auto j = read_json(json);
+  EXPECT_EQ(j["dds_receive_thread"], "SCHED_OTHER");
+  for (const auto& t : j["tasks"]) EXPECT_EQ(t["policy"], "SCHED_OTHER") << t["name"];
+  EXPECT_GT(j["tasks"][2]["activations"].get<int>(), 50);  // and it ran
 }
 
 TEST(Convoyd, MissingFilesAndUnknownHalAreStartupErrors) {

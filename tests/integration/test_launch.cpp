@@ -63,6 +63,9 @@ TEST(Launch, ThreeTrucksOnTheInfinityLoopFor30sWithoutCollision) {
   int rejected = 0;
   for (const auto& [reason, n] : r["rejected"].items()) rejected += n.get<int>();
   EXPECT_EQ(rejected, 0) << r["rejected"].dump();
+  if (geteuid() == 0) {  // granted: Cyclone's receive thread runs at the configured priority
+    for (const auto& t : r["per_truck"]) EXPECT_EQ(t["dds_receive_thread"], "SCHED_FIFO 55") << t.dump();
+  }
   expect_clean(r);
 }
 

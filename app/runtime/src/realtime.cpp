@@ -75,6 +75,17 @@ ThreadSetup prepare_thread(const TaskSpec& spec, std::size_t stack_bytes) {
   return r;
 }
 
+bool fifo_permitted(int priority) {
+  int policy = 0;
+  sched_param old{};
+  if (pthread_getschedparam(pthread_self(), &policy, &old) != 0) return false;
+  sched_param sp{};
+  sp.sched_priority = priority;
+  if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) return false;
+  (void)pthread_setschedparam(pthread_self(), policy, &old);
+  return true;
+}
+
 std::int64_t PeriodicRelease::wait(TaskStats& stats) noexcept {
   next_ns_ += period_ns_;
   std::int64_t now = now_ns();

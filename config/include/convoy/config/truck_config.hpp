@@ -21,6 +21,7 @@ struct RuntimeParams {
   int fallbacks_to_stop = 25;      // consecutive fallback periods that latch SAFE_STOP
   double stop_decel = 3.0;         // controlled stop deceleration [m/s^2]
   double shutdown_stop_s = 0.2;    // on SIGINT/SIGTERM, stop commands are sent this long [s]
+  int dds_receive_priority = 55;   // SCHED_FIFO priority of Cyclone's receive thread; 0: SCHED_OTHER
 };
 
 struct TruckConfig {

@@ -44,6 +44,12 @@ struct ThreadSetup {
 // scheduling without a budget) falls back to SCHED_OTHER with a warning.
 ThreadSetup prepare_thread(const TaskSpec& spec, std::size_t stack_bytes = 256 * 1024);
 
+// Whether this process may run a thread at SCHED_FIFO `priority` (root, CAP_SYS_NICE or
+// RLIMIT_RTPRIO): tried on the calling thread, which is then put back as it was. For
+// threads created by libraries (Cyclone's receive thread), whose scheduling must be asked
+// for before they exist and whose creation fails outright when it is refused.
+[[nodiscard]] bool fifo_permitted(int priority);
+
 // Drift-free periodic release on CLOCK_MONOTONIC with TIMER_ABSTIME: release k is at
 // start + k * period, whatever the task's run time. A task that wakes after its next
 // release has missed deadlines: those releases are skipped (counted), and the schedule
