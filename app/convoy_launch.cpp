@@ -525,10 +525,13 @@ int main(int argc, char** argv) {
           info["final_mode"] = j["final_mode"];
           info["final_speed"] = j["vehicle"]["speed"];
           info["dds_receive_thread"] = j.value("dds_receive_thread", "");
-          info["link_latency_p50_us"] = j["link_latency_us"]["p50"];
+          info["not_neighbour_samples"] = j.value("not_neighbour_samples", 0);
           collisions += j["vehicle"]["collisions"].get<int>();  // walls and columns, in its own world
           for (const auto& task : j["tasks"]) {
-            if (task["name"] == "control") info["control_missed_deadlines"] = task["missed_deadlines"];
+            if (task["name"] == "control") {
+              info["control_missed_deadlines"] = task["missed_deadlines"];
+              info["control_policy"] = task["policy"];
+            }
           }
         } catch (const std::exception& e) {
           info["report_error"] = e.what();

@@ -52,6 +52,7 @@ std::string apply(const std::string& line, comms::LeaderCmd& cmd, bool& quit) {
   if (word == "stop") {
     cmd.kind = 0;
     cmd.target_speed = 0.0;
+    cmd.steer = 0.0;
     cmd.waypoints.clear();
     return "";
   }
@@ -60,6 +61,7 @@ std::string apply(const std::string& line, comms::LeaderCmd& cmd, bool& quit) {
     if (!(in >> v) || !std::isfinite(v) || v < 0.0 || v > 12.0) return "speed: expected a number in [0, 12] m/s";
     cmd.kind = 0;
     cmd.target_speed = v;
+    cmd.steer = 0.0;
     cmd.waypoints.clear();
     return "";
   }
@@ -89,6 +91,7 @@ std::string apply(const std::string& line, comms::LeaderCmd& cmd, bool& quit) {
     }
     if (w.size() < 2 || w.size() > 512) return "waypoints: expected 2 to 512 points";
     cmd.kind = 0;
+    cmd.steer = 0.0;
     cmd.waypoints = w;
     return "";
   }
@@ -103,7 +106,7 @@ int main(int argc, char** argv) {
   double speed = 0.0, duration = 0.0;
   bool json = false;
   CLI::App app{"convoy-station: leader commands to truck 1, live convoy states"};
-  app.add_option("--convoy-id", convoy_id, "convoy id (DDS partition convoy-<id>)")->capture_default_str();
+  app.add_option("--convoy-id", convoy_id, "convoy id (DDS partitions convoy-<id> and convoy-<id>.truck-*)")->capture_default_str();
   app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
   app.add_option("--dds-config", dds_config, "Cyclone DDS XML (config/dds/loopback.xml, config/dds/mesh.xml)");
   app.add_option("--speed", speed, "initial target speed [m/s]")->capture_default_str()->check(CLI::Range(0.0, 12.0));

@@ -158,6 +158,7 @@ struct Shared {
   runtime::Seqlock<LeaderIn> leader_cmd;  // comms -> control (truck 1)
   runtime::TripleBuffer<control::Path> mission;  // comms -> control: a new mission path (truck 1)
   std::atomic<std::uint32_t> missions_received{0}, missions_rejected{0}, leader_commands_rejected{0}, leader_commands_clamped{0};
+  std::atomic<double> target_speed_max{0.0};  // the highest v_t control aimed for [m/s]
   runtime::SpscRing<LogRecord, 4096> log;
   runtime::TripleBuffer<PlanSnapshot> plan;
 
@@ -455,7 +456,13 @@ void control_task(Shared& sh, Setup& su) {
         } else {
           in.target_speed = lead_fresh ? lead_in.target_speed : 0.0;
         }
+        // Never aim for more than this truck may drive (the scenario's, the station's or
+        // a faster lead's v_t): a target the motor clamp forbids is a standing error.
+        in.target_speed = std::min(in.target_speed, su.cfg.controller.vehicle.speed_max);
         target_speed = in.target_speed;
+        if (target_speed > sh.target_speed_max.load(std::memory_order_relaxed)) {
+          sh.target_speed_max.store(target_speed, std::memory_order_relaxed);
+        }
         // Follower lost: drop its term (it is absent), slow down and wait for it.
         if (follow_expected && !follow_fresh) in.target_speed = 0.0;
         out = su.stack->step(in, t);
@@ -513,6 +520,7 @@ void comms_task(Shared& sh, Setup& su) {
   double last_sample_t = -1.0;
   std::uint32_t mission_seq = 0;     // the last mission offered
   std::uint32_t mission_driven = 0;  // the last mission accepted, reported to the station
+  std::uint32_t clamped_seq = 0;     // the last command counted as clamped
   comms::LeaderCmd cmd;
   cmd.waypoints.reserve(512);
   periodic(sh, TaskId::kComms, su.control_period_ns, spec.budget_ns, [&](std::int64_t) {
@@ -565,7 +573,9 @@ void comms_task(Shared& sh, Setup& su) {
       // Speed and steering beyond this truck's limits are clamped to them, not refused
       // (the wire allows 12 m/s, the fastest any truck may be configured for); counted.
       const auto& veh = su.cfg.controller.vehicle;
-      if (cmd.target_speed > veh.speed_max || std::abs(cmd.steer) > veh.steer_max) {
+      const bool clamped = cmd.target_speed > veh.speed_max || (cmd.kind == 1 && std::abs(cmd.steer) > veh.steer_max);
+      if (clamped && cmd.seq != clamped_seq) {  // once per command, not per re-send
+        clamped_seq = cmd.seq;
         sh.leader_commands_clamped.fetch_add(1, std::memory_order_relaxed);
       }
       sh.leader_cmd.store({cmd.kind, std::min(cmd.target_speed, veh.speed_max),
@@ -751,14 +761,12 @@ Setup init(const Options& o) {
           "<Threads><Thread name=\"recv\"><Scheduling><Class>realtime</Class><Priority>" + std::to_string(rx_prio) +
           "</Priority></Scheduling></Thread></Threads><Internal><MultipleReceiveThreads>false</MultipleReceiveThreads>"
           "</Internal>";
-      lc.config_uri = lc.config_uri.empty() ? fragment : lc.config_uri + "," + fragment;
-      su.dds_receive_sched = "SCHED_FIFO " + std::to_string(rx_prio);
+      // First: Cyclone takes the first <Thread name="recv"> it finds, and a fragment
+      // after an unclosed one from the environment would land inside it.
+      lc.config_uri = lc.config_uri.empty() ? fragment : fragment + "," + lc.config_uri;
     } else if (rx_prio > 0) {
-      su.dds_receive_sched = "SCHED_OTHER";
-      std::fprintf(stderr, "convoyd: warning: DDS receive thread: SCHED_FIFO %d not permitted (no CAP_SYS_NICE), "
-                           "running SCHED_OTHER\n", rx_prio);
-    } else {
-      su.dds_receive_sched = "SCHED_OTHER";
+      std::fprintf(stderr, "convoyd: warning: DDS receive thread: SCHED_FIFO %d not permitted (no CAP_SYS_NICE, "
+                           "RLIMIT_RTPRIO or RT budget), running SCHED_OTHER\n", rx_prio);
     }
     lc.convoy_id = o.convoy_id;
     lc.self = rp.truck_index;
@@ -773,6 +781,9 @@ Setup init(const Options& o) {
     } catch (const comms::CommsError& e) {
       throw StartupError{e.what()};
     }
+    // What the receive thread really runs at, not what was asked for.
+    su.dds_receive_sched = runtime::thread_sched("recv");
+    if (su.dds_receive_sched.empty()) su.dds_receive_sched = "unknown: no thread named recv";
     su.table = std::make_unique<comms::NeighbourTable>(rp.truck_index, rp.convoy_size, o.convoy_id);
     su.link_convoy_id = o.convoy_id;
     su.publish_truth = true;
@@ -1024,6 +1035,7 @@ int run(const Options& o) {
       j["missions_rejected"] = sh->missions_rejected.load();
       j["leader_commands_rejected"] = sh->leader_commands_rejected.load();
       j["leader_commands_clamped"] = sh->leader_commands_clamped.load();
+      j["target_speed_max"] = sh->target_speed_max.load();
     }
     j["log_dropped"] = sh->log.dropped();
     j["seqlock_misses"] = sh->seqlock_misses.load();  // ego reads that gave no consistent copy
@@ -1065,7 +1077,7 @@ int main(int argc, char** argv) {
                  "fault injection: T:MS stalls the control task once, T s after start, for MS ms");
   app.add_option("--truck", o.truck, "this truck's place in the convoy (overrides truck.index)");
   app.add_option("--convoy-size", o.convoy_size, "trucks in the convoy (overrides truck.convoy_size)");
-  app.add_option("--convoy-id", o.convoy_id, "convoy id; also the DDS partition convoy-<id>")->capture_default_str();
+  app.add_option("--convoy-id", o.convoy_id, "convoy id; also the DDS partitions convoy-<id> and convoy-<id>.truck-<index>")->capture_default_str();
   app.add_option("--domain", o.domain, "DDS domain id")->capture_default_str();
   app.add_option("--dds-config", o.dds_config, "Cyclone DDS XML (config/dds/loopback.xml, config/dds/mesh.xml)");
   app.add_option("--comms", o.comms, "neighbour link: dds or off")->capture_default_str();

@@ -125,8 +125,11 @@ DdsLink::DdsLink(const LinkConfig& c) : impl_(std::make_unique<Impl>()) {
   m.subscriber = check(dds_create_subscriber(m.participant, pq.get(), nullptr), "subscriber");
 
   // States travel in one partition per truck, "convoy-<id>.truck-<i>": truck i reads
-  // only i-1 and i+1, so DDS matches (and sends each sample to) just those two readers
-  // and the observers, instead of every truck of the convoy. Observers read all of them.
+  // only i-1 and i+1, so DDS matches (and, with unicast data as in both our configs,
+  // sends each sample to) just those two readers and the observers, instead of every
+  // truck of the convoy. Observers read all of them. Truck i also reads its own
+  // partition: ignore-local keeps its own samples out, so only a second process
+  // configured with the same index is heard there, and the table rejects it (own_index).
   const auto truck_partition = [&](int i) { return partition + ".truck-" + std::to_string(i); };
   Qos spq(dds_create_qos());
   const std::string own = truck_partition(c.self);
@@ -136,6 +139,7 @@ DdsLink::DdsLink(const LinkConfig& c) : impl_(std::make_unique<Impl>()) {
   if (c.self <= 0) {
     heard.push_back(partition + ".truck-*");
   } else {
+    heard.push_back(own);
     if (c.self > 1) heard.push_back(truck_partition(c.self - 1));
     if (c.convoy_size <= 0 || c.self < c.convoy_size) heard.push_back(truck_partition(c.self + 1));
   }

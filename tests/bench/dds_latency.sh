@@ -35,6 +35,7 @@ pids=()
 trap 'kill "${pids[@]}" 2>/dev/null || true' EXIT
 "$launch" --trucks "$trucks" --duration "$seconds" --out "$out/launch" > "$out/launch.txt" 2>&1 &
 launch_pid=$!
+pids+=("$launch_pid")
 sleep 2
 window=$((seconds - 4))
 ddsperf -D "$((window + 1))" pong > "$out/pong.txt" 2>&1 &
@@ -45,9 +46,12 @@ for k in 1 2; do
 done
 ddsperf -i 1 -u -D "$window" pub 50Hz > "$out/pub.txt" 2>&1 &
 pids+=($!)
-ddsperf -D "$window" ping 50Hz > "$out/ping.txt" 2>&1
-wait "$launch_pid"
+ddsperf -D "$window" ping 50Hz > "$out/ping.txt" 2>&1 || echo "$0: ddsperf ping failed, see $out/ping.txt" >&2
+launch_rc=0
+wait "$launch_pid" || launch_rc=$?
 for p in "${pids[@]}"; do wait "$p" || true; done
+pids=()
+[ "$launch_rc" -eq 0 ] || echo "$0: convoy-launch exited $launch_rc, see $out/launch.txt" >&2
 
 # Per-second latency lines of ddsperf: "... 50% X ... 99% Y ... cnt N".
 field() {  # file, line pattern, label: every value following the label on those lines

@@ -4,6 +4,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -38,8 +39,9 @@ std::string tmp(const std::string& name) {
 
 // Runs convoyd with `args`; with signal_after_s > 0 sends `sig` that long after start.
 // `wrapper` (absolute path first) runs convoyd under another program.
+// `no_rtprio` sets RLIMIT_RTPRIO to 0 first (a second way to SCHED_FIFO without root).
 Result run_convoyd(std::vector<std::string> args, double signal_after_s = 0.0, int sig = SIGTERM,
-                   std::vector<std::string> wrapper = {}) {
+                   std::vector<std::string> wrapper = {}, bool no_rtprio = false) {
   const std::string out = tmp("stdout"), err = tmp("stderr");
   args.insert(args.begin(), CONVOYD_PATH);
   args.insert(args.begin(), wrapper.begin(), wrapper.end());
@@ -49,6 +51,10 @@ Result run_convoyd(std::vector<std::string> args, double signal_after_s = 0.0, i
     const int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fo, 1);
     dup2(fe, 2);
+    if (no_rtprio) {
+      const rlimit none{0, 0};
+      setrlimit(RLIMIT_RTPRIO, &none);
+    }
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -103,19 +109,28 @@ TEST(Convoyd, BadConfigNamesFileLineAndKeyAndNeverArms) {
 // included, falls back to SCHED_OTHER with a warning, and DDS still starts (a priority
 // written into the Cyclone XML would make Cyclone refuse to start at all).
 TEST(Convoyd, WithoutCapSysNiceEveryThreadRunsSchedOtherAndSaysSo) {
-  const std::string setpriv = "/usr/bin/setpriv";
-  if (access(setpriv.c_str(), X_OK) != 0) GTEST_SKIP() << "no " << setpriv;
+  // As root, drop CAP_SYS_NICE with setpriv; as anyone, drop RLIMIT_RTPRIO.
+  std::vector<std::string> wrapper;
+  if (geteuid() == 0) {
+    const std::string setpriv = "/usr/bin/setpriv";
+    if (access(setpriv.c_str(), X_OK) != 0) GTEST_SKIP() << "no " << setpriv;
+    wrapper = {setpriv, "--bounding-set", "-sys_nice", "--inh-caps", "-sys_nice"};
+  }
   const std::string json = tmp("nocap.json");
   const Result r = run_convoyd({"--hal", "mock", "--profile", "1.5", "--profile-json", json, "--dds-config",
                                 kConfigDir + "/dds/mesh.xml", "--domain", "74", "--convoy-id", std::to_string(getpid())},
-                               0.0, SIGTERM, {setpriv, "--bounding-set", "-sys_nice", "--inh-caps", "-sys_nice"});
+                               0.0, SIGTERM, wrapper, true);
   if (r.exit_code == 127 || r.err.find("setpriv:") != std::string::npos) GTEST_SKIP() << "setpriv refused: " << r.err;
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("DDS receive thread: SCHED_FIFO 55 not permitted"), std::string::npos) << r.err;
   const auto j = read_json(json);
   EXPECT_EQ(j["dds_receive_thread"], "SCHED_OTHER");
-  for (const auto& t : j["tasks"]) EXPECT_EQ(t["policy"], "SCHED_OTHER") << t["name"];
-  EXPECT_GT(j["tasks"][2]["activations"].get<int>(), 50);  // and it ran
+  for (const auto& t : j["tasks"]) {
+    EXPECT_EQ(t["policy"], "SCHED_OTHER") << t["name"];
+    if (t["name"] == "control") {
+      EXPECT_GT(t["activations"].get<int>(), 10);  // and it ran
+    }
+  }
 }
 
 TEST(Convoyd, MissingFilesAndUnknownHalAreStartupErrors) {

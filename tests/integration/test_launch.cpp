@@ -63,8 +63,12 @@ TEST(Launch, ThreeTrucksOnTheInfinityLoopFor30sWithoutCollision) {
   int rejected = 0;
   for (const auto& [reason, n] : r["rejected"].items()) rejected += n.get<int>();
   EXPECT_EQ(rejected, 0) << r["rejected"].dump();
-  if (geteuid() == 0) {  // granted: Cyclone's receive thread runs at the configured priority
-    for (const auto& t : r["per_truck"]) EXPECT_EQ(t["dds_receive_thread"], "SCHED_FIFO 55") << t.dump();
+  for (const auto& t : r["per_truck"]) {
+    // Where SCHED_FIFO is granted (control got it), Cyclone's receive thread runs at the
+    // configured priority too; where not, both fell back.
+    EXPECT_EQ(t["dds_receive_thread"], t["control_policy"] == "SCHED_FIFO" ? "SCHED_FIFO 55" : "SCHED_OTHER") << t.dump();
+    // Per-truck partitions: trucks 1 and 3 no longer receive each other's states.
+    EXPECT_EQ(t["not_neighbour_samples"], 0) << t.dump();
   }
   expect_clean(r);
 }
@@ -135,7 +139,7 @@ TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
   sleep(3);
   std::fputs("speed 11.5\n", st);  // beyond truck 1's vehicle.speed_max (10): clamped, not refused
   std::fflush(st);
-  sleep(2);
+  sleep(1);
   // Sequence numbers: 1 the initial speed, 2 speed 11.5, 3 speed 3, 4 the mission.
   std::fputs("speed 3\nfly away\nwaypoints 0,0 10,0 20,5 30,5\n", st);
   std::fflush(st);
@@ -155,7 +159,8 @@ TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
   ASSERT_TRUE(tj) << json;
   const auto report = nlohmann::json::parse(tj);
   EXPECT_EQ(report["missions_received"], 1);
-  EXPECT_GE(report["leader_commands_clamped"].get<int>(), 1);
+  EXPECT_EQ(report["leader_commands_clamped"], 1);  // one command, however often re-sent
+  EXPECT_DOUBLE_EQ(report["target_speed_max"].get<double>(), 10.0);  // aimed for speed_max, never 11.5
   EXPECT_EQ(report["leader_commands_rejected"], 0);
   EXPECT_LT(report["vehicle"]["speed"].get<double>(), 0.5);  // station silent for 3 s: stopped
 }

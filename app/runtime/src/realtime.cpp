@@ -1,5 +1,6 @@
 #include "convoy/runtime/realtime.hpp"
 
+#include <dirent.h>
 #include <malloc.h>
 #include <pthread.h>
 #include <sched.h>
@@ -7,6 +8,8 @@
 #include <sys/prctl.h>
 
 #include <cerrno>
+#include <cstdlib>
+#include <fstream>
 #include <cstring>
 
 namespace convoy::runtime {
@@ -73,6 +76,31 @@ ThreadSetup prepare_thread(const TaskSpec& spec, std::size_t stack_bytes) {
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   prefault_stack(stack_bytes);
   return r;
+}
+
+std::string thread_sched(const std::string& comm) {
+  DIR* dir = opendir("/proc/self/task");
+  if (!dir) return "";
+  std::string found;
+  while (const dirent* e = readdir(dir)) {
+    if (e->d_name[0] == '.') continue;
+    std::ifstream f(std::string("/proc/self/task/") + e->d_name + "/comm");
+    std::string name;
+    if (!std::getline(f, name) || name != comm) continue;
+    const pid_t tid = static_cast<pid_t>(std::atoi(e->d_name));
+    sched_param sp{};
+    const int policy = sched_getscheduler(tid);
+    if (policy < 0 || sched_getparam(tid, &sp) != 0) continue;
+    switch (policy) {
+      case SCHED_FIFO: found = "SCHED_FIFO " + std::to_string(sp.sched_priority); break;
+      case SCHED_RR: found = "SCHED_RR " + std::to_string(sp.sched_priority); break;
+      case SCHED_OTHER: found = "SCHED_OTHER"; break;
+      default: found = "policy " + std::to_string(policy); break;
+    }
+    break;
+  }
+  closedir(dir);
+  return found;
 }
 
 bool fifo_permitted(int priority) {

@@ -5,8 +5,9 @@
 // "convoy_leader_command" (LeaderCommand, the station writes, truck 1 reads),
 // "convoy_sim_truth" (SimTruth, mock-HAL trucks write, the launcher's checker reads).
 // QoS for the state stream: best effort, KEEP_LAST 1, a deadline, automatic liveliness
-// with a lease, all in the partition "convoy-<id>" so two convoys on one network never
-// hear each other. Init-time construction throws CommsError; the per-period calls
+// with a lease. Partitions keep two convoys on one network apart: "convoy-<id>" for
+// commands and truth, "convoy-<id>.truck-<i>" for truck i's states (its neighbours and
+// the observers read it). Init-time construction throws CommsError; the per-period calls
 // return status and never throw.
 #include <array>
 #include <atomic>

@@ -50,6 +50,10 @@ ThreadSetup prepare_thread(const TaskSpec& spec, std::size_t stack_bytes = 256 *
 // for before they exist and whose creation fails outright when it is refused.
 [[nodiscard]] bool fifo_permitted(int priority);
 
+// The scheduling of this process's first thread named `comm` ("SCHED_FIFO 55",
+// "SCHED_OTHER", ...), read back from the kernel; "" when there is no such thread.
+[[nodiscard]] std::string thread_sched(const std::string& comm);
+
 // Drift-free periodic release on CLOCK_MONOTONIC with TIMER_ABSTIME: release k is at
 // start + k * period, whatever the task's run time. A task that wakes after its next
 // release has missed deadlines: those releases are skipped (counted), and the schedule
