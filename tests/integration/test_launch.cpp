@@ -122,6 +122,26 @@ namespace {
 
 // The base station against one truck on loopback: a target speed, a bad line, a new
 // mission as waypoints; silence from the station afterwards stops the truck.
+// Two processes configured as the same truck: each hears the other in its own partition
+// and rejects it by reason, rather than taking it for a neighbour.
+TEST(Launch, TwoTrucksWithOneIndexRejectEachOtherAsOwnIndex) {
+  const std::string common = " --hal mock --truck 2 --convoy-size 3 --domain 64 --convoy-id " +
+                             std::to_string(getpid()) + " --dds-config " + std::string(CONVOY_CONFIG_DIR) +
+                             "/dds/loopback.xml --profile 3 --profile-json ";
+  const std::string a = "/tmp/convoy_dup_a_" + std::to_string(getpid()) + ".json";
+  const std::string b = "/tmp/convoy_dup_b_" + std::to_string(getpid()) + ".json";
+  const std::string cmd = "(" + std::string(CONVOYD_PATH) + common + a + " & " + std::string(CONVOYD_PATH) + common +
+                          b + " & wait) > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  for (const auto& path : {a, b}) {
+    std::ifstream f(path);
+    ASSERT_TRUE(f) << path;
+    const auto j = nlohmann::json::parse(f);
+    EXPECT_GT(j["rejected"]["own_index"].get<int>(), 10) << path;
+    for (const auto& nb : j["neighbours"]) EXPECT_EQ(nb["accepted"], 0) << nb.dump();  // none taken as 1 or 3
+  }
+}
+
 TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
   const std::string dir = std::string(CONVOY_CONFIG_DIR);
   const std::string dds = dir + "/dds/loopback.xml";
