@@ -63,8 +63,15 @@ target_link_libraries(test_convoyd PRIVATE GTest::gtest_main nlohmann_json::nloh
 target_compile_definitions(test_convoyd PRIVATE CONVOYD_PATH="$<TARGET_FILE:convoyd>"
                            CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 add_dependencies(test_convoyd convoyd)
-gtest_discover_tests(test_convoyd TEST_FILTER "Convoyd.*" PROPERTIES LABELS "cli;fault" DISCOVERY_TIMEOUT 60)
-gtest_discover_tests(test_convoyd TEST_FILTER "ConvoydRealtime.*" PROPERTIES LABELS "realtime" DISCOVERY_TIMEOUT 60)
+# Registered from the source at configure time, not discovered: the process tests carry
+# two labels (cli, fault), and gtest_discover_tests splits a list-valued LABELS into
+# separate properties whatever the escaping.
+gtest_add_tests(TARGET test_convoyd SOURCES integration/test_convoyd.cpp TEST_LIST convoyd_tests)
+set(convoyd_rt_tests ${convoyd_tests})
+list(FILTER convoyd_rt_tests INCLUDE REGEX "^ConvoydRealtime\\.")
+list(FILTER convoyd_tests EXCLUDE REGEX "^ConvoydRealtime\\.")
+set_tests_properties(${convoyd_tests} PROPERTIES LABELS "cli;fault" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+set_tests_properties(${convoyd_rt_tests} PROPERTIES LABELS "realtime" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 
 # The multi-process convoy (Cyclone DDS between real processes). Label launch.
 add_executable(test_launch integration/test_launch.cpp)

@@ -815,7 +815,10 @@ int run(const Options& o) {
     return kExitStartup;
   }
 
-  // Signals are taken synchronously by the main thread only (sigtimedwait).
+  // Signals are taken synchronously by the main thread only (sigtimedwait); every thread
+  // started later inherits the mask, and Cyclone's threads block all signals themselves.
+  // Linux queues a blocked signal even when its disposition is SIG_IGN (as for a job a
+  // shell starts in the background), so sigtimedwait still sees it.
   sigset_t sigs;
   sigemptyset(&sigs);
   sigaddset(&sigs, SIGINT);
@@ -936,7 +939,8 @@ int run(const Options& o) {
     const auto& spec = runtime::kTaskTable[k];
     runtime::TaskReport r;
     r.spec = &spec;
-    r.period_ns = spec.id == TaskId::kControl ? su.control_period_ns : spec.period_ns;
+    // control and comms run at the configured control period (0 in the table).
+    r.period_ns = spec.id == TaskId::kControl || spec.id == TaskId::kComms ? su.control_period_ns : spec.period_ns;
     r.budget_ns = spec.budget_ns;
     r.realtime = setups[k].realtime;
     r.pinned = setups[k].pinned;

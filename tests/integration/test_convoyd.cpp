@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -39,9 +40,10 @@ std::string tmp(const std::string& name) {
 
 // Runs convoyd with `args`; with signal_after_s > 0 sends `sig` that long after start.
 // `wrapper` (absolute path first) runs convoyd under another program.
-// `no_rtprio` sets RLIMIT_RTPRIO to 0 first (a second way to SCHED_FIFO without root).
+// `no_rtprio` sets RLIMIT_RTPRIO to 0 first (a second way to SCHED_FIFO without root);
+// `sigint_ignored` starts it with SIGINT ignored, as a shell starts a background job.
 Result run_convoyd(std::vector<std::string> args, double signal_after_s = 0.0, int sig = SIGTERM,
-                   std::vector<std::string> wrapper = {}, bool no_rtprio = false) {
+                   std::vector<std::string> wrapper = {}, bool no_rtprio = false, bool sigint_ignored = false) {
   const std::string out = tmp("stdout"), err = tmp("stderr");
   args.insert(args.begin(), CONVOYD_PATH);
   args.insert(args.begin(), wrapper.begin(), wrapper.end());
@@ -51,6 +53,7 @@ Result run_convoyd(std::vector<std::string> args, double signal_after_s = 0.0, i
     const int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fo, 1);
     dup2(fe, 2);
+    if (sigint_ignored) std::signal(SIGINT, SIG_IGN);  // inherited across exec
     if (no_rtprio) {
       const rlimit none{0, 0};
       setrlimit(RLIMIT_RTPRIO, &none);
@@ -177,13 +180,13 @@ TEST(Convoyd, StallGuardStopsTheTruckWhenControlHangs) {
   }
 }
 
-void expect_clean_signal_stop(int sig, const char* name) {
+void expect_clean_signal_stop(int sig, const char* name, bool sigint_ignored = false) {
   const std::string json = tmp(std::string(name) + ".json");
   // With the DDS link up (loopback only), so shutdown also tears down Cyclone cleanly.
-  const std::string domain = sig == SIGINT ? "61" : "62";
+  const std::string domain = sig == SIGINT ? (sigint_ignored ? "60" : "61") : "62";
   const Result r = run_convoyd({"--hal", "mock", "--profile-json", json, "--dds-config", kConfigDir + "/dds/loopback.xml",
                                 "--domain", domain},
-                               2.0, sig);
+                               2.0, sig, {}, false, sigint_ignored);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find(std::string("stopped by ") + name), std::string::npos) << r.out;
   const auto j = read_json(json);
@@ -195,6 +198,12 @@ void expect_clean_signal_stop(int sig, const char* name) {
 
 TEST(Convoyd, SigtermStopsTheActuatorsAndExitsZero) { expect_clean_signal_stop(SIGTERM, "SIGTERM"); }
 TEST(Convoyd, SigintStopsTheActuatorsAndExitsZero) { expect_clean_signal_stop(SIGINT, "SIGINT"); }
+// `convoyd ... &` in a script starts it with SIGINT ignored. A handler-based design would
+// then never see SIGINT; taking it blocked with sigtimedwait must (Linux queues blocked
+// signals even when ignored).
+TEST(Convoyd, SigintStopsItEvenWhenStartedWithSigintIgnored) {
+  expect_clean_signal_stop(SIGINT, "SIGINT", true);
+}
 
 // The counter must catch an allocation made on the real-time path, end to end.
 TEST(ConvoydRealtime, CounterCatchesADeliberateAllocationInTheControlTask) {

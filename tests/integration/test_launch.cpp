@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -16,7 +17,14 @@
 namespace {
 
 nlohmann::json launch(const std::string& args) {
-  const std::string cmd = std::string(CONVOY_LAUNCH_PATH) + " --json " + args + " 2>&1";
+  // The trucks' outputs go to a directory of this test's own, removed afterwards.
+  static int run = 0;
+  const std::string out_dir = "/tmp/convoy_launch_test_" + std::to_string(getpid()) + "_" + std::to_string(++run);
+  struct Cleanup {
+    std::string dir;
+    ~Cleanup() { std::filesystem::remove_all(dir); }
+  } cleanup{out_dir};
+  const std::string cmd = std::string(CONVOY_LAUNCH_PATH) + " --json --out " + out_dir + " " + args + " 2>&1";
   std::FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   char buf[4096];
