@@ -213,7 +213,7 @@ struct Setup {
   std::FILE* log = nullptr;  // log_file.get()
   bool status = false;
   std::unique_ptr<comms::DdsLink> link;  // null with --comms off
-  std::string dds_receive_sched;          // what Cyclone's receive thread was asked to run at
+  std::string dds_receive_sched;          // what Cyclone's receive thread runs at (read back)
   std::unique_ptr<comms::NeighbourTable> table;
   std::unique_ptr<ReceiveContext> receive = std::make_unique<ReceiveContext>();  // stable address
   std::uint32_t link_convoy_id = 1;
@@ -751,7 +751,7 @@ Setup init(const Options& o) {
       lc.config_uri = env;  // what Cyclone would have read; the fragment below adds to it
     }
     // Neighbour states are delivered on Cyclone's receive thread: on a loaded truck it
-    // must not wait behind SCHED_OTHER work (measured: README). Cyclone creates that thread
+    // must not wait behind SCHED_OTHER work. Cyclone creates that thread
     // itself and fails to start when its scheduling is refused, so ask only when granted.
     // One receive thread: unicast reception would otherwise run on a second thread that
     // this setting does not reach.
