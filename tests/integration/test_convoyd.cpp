@@ -38,23 +38,27 @@ std::string tmp(const std::string& name) {
   return std::string(dir ? dir : "/tmp") + "/convoyd_test_" + std::to_string(getpid()) + "_" + name;
 }
 
-// Runs convoyd with `args`; with signal_after_s > 0 sends `sig` that long after start.
-// `wrapper` (absolute path first) runs convoyd under another program.
-// `no_rtprio` sets RLIMIT_RTPRIO to 0 first (a second way to SCHED_FIFO without root);
-// `sigint_ignored` starts it with SIGINT ignored, as a shell starts a background job.
-Result run_convoyd(std::vector<std::string> args, double signal_after_s = 0.0, int sig = SIGTERM,
-                   std::vector<std::string> wrapper = {}, bool no_rtprio = false, bool sigint_ignored = false) {
+// How to start convoyd beyond its arguments.
+struct RunOptions {
+  double signal_after_s = 0.0;       // > 0: send `sig` this long after start
+  int sig = SIGTERM;
+  std::vector<std::string> wrapper;  // run convoyd under this program (absolute path first)
+  bool no_rtprio = false;            // RLIMIT_RTPRIO 0 (a second way to SCHED_FIFO without root)
+  bool sigint_ignored = false;       // SIGINT ignored, as a shell starts a background job
+};
+
+Result run_convoyd(std::vector<std::string> args, const RunOptions& opt = {}) {
   const std::string out = tmp("stdout"), err = tmp("stderr");
   args.insert(args.begin(), CONVOYD_PATH);
-  args.insert(args.begin(), wrapper.begin(), wrapper.end());
+  args.insert(args.begin(), opt.wrapper.begin(), opt.wrapper.end());
   const pid_t pid = fork();
   if (pid == 0) {
     const int fo = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fo, 1);
     dup2(fe, 2);
-    if (sigint_ignored) std::signal(SIGINT, SIG_IGN);  // inherited across exec
-    if (no_rtprio) {
+    if (opt.sigint_ignored) std::signal(SIGINT, SIG_IGN);  // inherited across exec
+    if (opt.no_rtprio) {
       const rlimit none{0, 0};
       setrlimit(RLIMIT_RTPRIO, &none);
     }
@@ -64,9 +68,9 @@ Result run_convoyd(std::vector<std::string> args, double signal_after_s = 0.0, i
     execv(argv[0], argv.data());
     _exit(127);
   }
-  if (signal_after_s > 0.0) {
-    std::this_thread::sleep_for(std::chrono::duration<double>(signal_after_s));
-    kill(pid, sig);
+  if (opt.signal_after_s > 0.0) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(opt.signal_after_s));
+    kill(pid, opt.sig);
   }
   int status = 0;
   waitpid(pid, &status, 0);
@@ -122,7 +126,7 @@ TEST(Convoyd, WithoutCapSysNiceEveryThreadRunsSchedOtherAndSaysSo) {
   const std::string json = tmp("nocap.json");
   const Result r = run_convoyd({"--hal", "mock", "--profile", "1.5", "--profile-json", json, "--dds-config",
                                 kConfigDir + "/dds/mesh.xml", "--domain", "74", "--convoy-id", std::to_string(getpid())},
-                               0.0, SIGTERM, wrapper, true);
+                               {.signal_after_s = 0.0, .sig = SIGTERM, .wrapper = wrapper, .no_rtprio = true, .sigint_ignored = false});
   if (r.exit_code == 127 || r.err.find("setpriv:") != std::string::npos) GTEST_SKIP() << "setpriv refused: " << r.err;
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("DDS receive thread: SCHED_FIFO 55 not permitted"), std::string::npos) << r.err;
@@ -186,7 +190,7 @@ void expect_clean_signal_stop(int sig, const char* name, bool sigint_ignored = f
   const std::string domain = sig == SIGINT ? (sigint_ignored ? "60" : "61") : "62";
   const Result r = run_convoyd({"--hal", "mock", "--profile-json", json, "--dds-config", kConfigDir + "/dds/loopback.xml",
                                 "--domain", domain},
-                               2.0, sig, {}, false, sigint_ignored);
+                               {.signal_after_s = 2.0, .sig = sig, .wrapper = {}, .no_rtprio = false, .sigint_ignored = sigint_ignored});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find(std::string("stopped by ") + name), std::string::npos) << r.out;
   const auto j = read_json(json);
