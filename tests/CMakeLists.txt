@@ -52,6 +52,7 @@ set_tests_properties(cli.sim_run_infinity_json PROPERTIES LABELS cli
 
 convoy_test(test_truck_config LABELS unit SOURCES unit/test_truck_config.cpp LIBS convoy::config)
 convoy_test(test_channels LABELS unit SOURCES unit/test_channels.cpp LIBS convoy::runtime Threads::Threads)
+convoy_test(test_thread_sched LABELS unit SOURCES unit/test_thread_sched.cpp LIBS convoy::runtime Threads::Threads)
 convoy_test(test_histogram LABELS unit SOURCES unit/test_histogram.cpp LIBS convoy::runtime)
 convoy_test(test_mode_machine LABELS unit SOURCES unit/test_mode_machine.cpp LIBS convoy::runtime)
 convoy_test(test_stall_guard LABELS unit SOURCES unit/test_stall_guard.cpp LIBS convoy::runtime)

@@ -781,8 +781,9 @@ Setup init(const Options& o) {
     } catch (const comms::CommsError& e) {
       throw StartupError{e.what()};
     }
-    // What the receive thread really runs at, not what was asked for.
-    su.dds_receive_sched = runtime::thread_sched("recv");
+    // What the receive thread really runs at, not what was asked for. It names itself
+    // once running, which can be after the link is up: wait up to a second for it.
+    su.dds_receive_sched = runtime::thread_sched("recv", 1'000'000'000);
     if (su.dds_receive_sched.empty()) su.dds_receive_sched = "unknown: no thread named recv";
     su.table = std::make_unique<comms::NeighbourTable>(rp.truck_index, rp.convoy_size, o.convoy_id);
     su.link_convoy_id = o.convoy_id;

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <cstring>
+#include <ctime>
 
 namespace convoy::runtime {
 
@@ -78,7 +79,9 @@ ThreadSetup prepare_thread(const TaskSpec& spec, std::size_t stack_bytes) {
   return r;
 }
 
-std::string thread_sched(const std::string& comm) {
+namespace {
+
+std::string thread_sched_once(const std::string& comm) {
   DIR* dir = opendir("/proc/self/task");
   if (!dir) return "";
   std::string found;
@@ -101,6 +104,18 @@ std::string thread_sched(const std::string& comm) {
   }
   closedir(dir);
   return found;
+}
+
+}  // namespace
+
+std::string thread_sched(const std::string& comm, std::int64_t wait_ns) {
+  const std::int64_t until = now_ns() + wait_ns;
+  for (;;) {
+    std::string found = thread_sched_once(comm);
+    if (!found.empty() || now_ns() >= until) return found;
+    const timespec ms{0, 1'000'000};
+    nanosleep(&ms, nullptr);
+  }
 }
 
 bool fifo_permitted(int priority) {

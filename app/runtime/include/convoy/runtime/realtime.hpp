@@ -52,7 +52,10 @@ ThreadSetup prepare_thread(const TaskSpec& spec, std::size_t stack_bytes = 256 *
 
 // The scheduling of this process's first thread named `comm` ("SCHED_FIFO 55",
 // "SCHED_OTHER", ...), read back from the kernel; "" when there is no such thread.
-[[nodiscard]] std::string thread_sched(const std::string& comm);
+// A library thread names itself after it starts (Cyclone's thread wrapper calls
+// pthread_setname_np first thing), so right after the library returns the name may not
+// be there yet: `wait_ns` > 0 polls every millisecond for up to that long.
+[[nodiscard]] std::string thread_sched(const std::string& comm, std::int64_t wait_ns = 0);
 
 // Drift-free periodic release on CLOCK_MONOTONIC with TIMER_ABSTIME: release k is at
 // start + k * period, whatever the task's run time. A task that wakes after its next
