@@ -46,6 +46,7 @@ sim::SimParams sim_params(const std::string& config) {
   p.base.steer_max = p.controller.vehicle.steer_max;
   p.base.min_gap = p.controller.gains.k_min_gap;
   p.base.headway = p.controller.gains.lambda1;
+  p.base.max_speed = p.controller.vehicle.speed_max;
   return p;
 }
 
@@ -81,7 +82,7 @@ int main(int argc, char** argv) {
   run->add_option("--controller", controller, "convoy or base")->check(CLI::IsMember({"convoy", "base"}));
   run->add_option("--trucks", trucks, "number of trucks (default: the scenario's)")->check(CLI::Range(1, 100));
   run->add_option("--seed", seed, "random seed");
-  run->add_option("--speed", speed, "target speed [m/s] (default: the scenario's)")->check(CLI::Range(0.0, 10.0));
+  run->add_option("--speed", speed, "target speed [m/s] (default: the scenario's)")->check(CLI::Range(0.0, 12.0));
   run->add_option("--out", out_dir, "write per-truck CSV and SVG pictures here");
   run->add_flag("--json", json, "print one JSON object");
   run->add_flag("--no-timing", no_timing, "leave out wall-clock figures (byte-identical output per seed)");
@@ -108,6 +109,12 @@ int main(int argc, char** argv) {
     params = sim_params(config);
   } catch (const config::ConfigError& e) {
     std::fprintf(stderr, "convoy-sim: %s\n", e.what());
+    return 2;
+  }
+
+  if (speed > params.controller.vehicle.speed_max) {
+    std::fprintf(stderr, "convoy-sim: --speed %g is above vehicle.speed_max %g of %s\n", speed,
+                 params.controller.vehicle.speed_max, config.c_str());
     return 2;
   }
 

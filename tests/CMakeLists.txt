@@ -46,6 +46,9 @@ set_tests_properties(cli.sim_bad_scenario PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "bad_scenario.yaml:3: key 'trucks' = 0 is out of range")
 add_test(NAME cli.sim_bad_scenario_exit_code COMMAND sh -c "$<TARGET_FILE:convoy-sim> run ${CMAKE_CURRENT_BINARY_DIR}/bad_scenario.yaml; test $? -eq 2")
 set_tests_properties(cli.sim_bad_scenario_exit_code PROPERTIES LABELS cli)
+add_test(NAME cli.sim_speed_above_speed_max COMMAND sh -c "$<TARGET_FILE:convoy-sim> run ${PROJECT_SOURCE_DIR}/config/scenarios/straight.yaml --speed 11 2>&1; test $? -eq 2 && echo exit-2")
+set_tests_properties(cli.sim_speed_above_speed_max PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "--speed 11 is above vehicle.speed_max 10 of .*controller.yaml\nexit-2")
 add_test(NAME cli.sim_run_infinity_json COMMAND convoy-sim run ${PROJECT_SOURCE_DIR}/config/scenarios/infinity.yaml --json --no-timing)
 set_tests_properties(cli.sim_run_infinity_json PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "\"scenario\":\"infinity\",\"controller\":\"convoy\",\"trucks\":3,\"seed\":1")

@@ -1,4 +1,6 @@
 // The lock-step simulator: determinism, and the convoy holding together.
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "convoy/config/controller_config.hpp"
@@ -71,4 +73,29 @@ TEST(Simulator, StuckLeaderStopsTheConvoyWithoutCollision) {
   const auto at = [&](double t) { return last[static_cast<std::size_t>(t / 0.02) - 1]; };
   EXPECT_LT(at(7.5).v, 0.3);
   EXPECT_GT(at(11.5).v, 1.0);  // and move again once it is released
+}
+
+// vehicle.speed_max is the one speed limit: a leader asked for it reaches it (a hidden
+// setpoint cap below it once held the truck at 9 m/s), and a lower speed_max caps v_t.
+TEST(Simulator, LeaderReachesVehicleSpeedMaxAndNeverExceedsIt) {
+  const auto sc = scenario("straight.yaml", 20.0);
+  for (const double speed_max : {10.0, 7.0}) {
+    sim::SimParams p = params();
+    p.controller.vehicle.speed_max = speed_max;
+    sim::RunOptions o;
+    o.trucks = 1;
+    o.speed = 10.0;
+    o.record = true;
+    const sim::RunResult r = sim::run(sc, p, o);
+    ASSERT_FALSE(r.series.empty());
+    const auto& lead = r.series[0];
+    double v_max = 0.0, cmd_max = 0.0;
+    for (const auto& s : lead) {
+      v_max = std::max(v_max, s.v);
+      cmd_max = std::max(cmd_max, s.cmd_speed);
+    }
+    EXPECT_LE(cmd_max, speed_max + 1e-9) << "speed_max " << speed_max;
+    EXPECT_NEAR(lead.back().v, speed_max, 0.1) << "speed_max " << speed_max;
+    EXPECT_LT(v_max, speed_max + 0.1) << "speed_max " << speed_max;
+  }
 }

@@ -50,7 +50,7 @@ StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
   control::ConvoyInputs ci;
   ci.ego = ego;
   ci.ego_s_hint = ego_s_;
-  ci.target_speed = in.target_speed;
+  ci.target_speed = std::min(in.target_speed, params_.controller.vehicle.speed_max);
   ci.lead = fresh(in.lead, t);
   ci.follow = fresh(in.follow, t);
 
@@ -90,7 +90,7 @@ StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
     const auto& U = controller_.solver().controls();
     const int ks = std::clamp(static_cast<int>(std::lround(params_.speed_lead_s / dt)), 1, N);
     const int kd = std::clamp(static_cast<int>(std::lround(params_.steer_lead_s / dt)), 0, N - 1);
-    out.cmd.speed = std::clamp(X[ks](control::kV), 0.0, params_.max_speed);
+    out.cmd.speed = std::clamp(X[ks](control::kV), 0.0, params_.controller.vehicle.speed_max);
     out.cmd.steer = U[kd](control::kSteer);
   } else {
     out.mode = Mode::kFallback;

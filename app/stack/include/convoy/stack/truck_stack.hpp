@@ -40,7 +40,7 @@ struct StackParams {
   // Look-ahead into the plan for the setpoints, compensating the actuators' lag [s].
   double speed_lead_s = 0.12;
   double steer_lead_s = 0.04;
-  double max_speed = 9.0;  // setpoint cap [m/s]
+  // v_t and the speed setpoint are capped at controller.vehicle.speed_max.
 };
 
 struct StackOutputs {
