@@ -805,6 +805,19 @@ Setup init(const Options& o) {
 }
 
 int run(const Options& o) {
+  // Signals are taken synchronously by the main thread only (sigtimedwait); every thread
+  // started later inherits the mask, and Cyclone's threads block all signals themselves.
+  // Linux queues a blocked signal even when its disposition is SIG_IGN (as for a job a
+  // shell starts in the background), so sigtimedwait still sees it. Blocked before
+  // start-up: a stop asked for while DDS comes up is kept and honoured on the first wait
+  // (unblocked, SIG_IGN would discard it and SIGTERM would kill start-up half way).
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGINT);
+  sigaddset(&sigs, SIGTERM);
+  sigaddset(&sigs, SIGUSR1);
+  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+
   Setup su;
   try {
     su = init(o);
@@ -815,17 +828,6 @@ int run(const Options& o) {
     std::fprintf(stderr, "convoyd: start-up failed: %s\n", e.what());
     return kExitStartup;
   }
-
-  // Signals are taken synchronously by the main thread only (sigtimedwait); every thread
-  // started later inherits the mask, and Cyclone's threads block all signals themselves.
-  // Linux queues a blocked signal even when its disposition is SIG_IGN (as for a job a
-  // shell starts in the background), so sigtimedwait still sees it.
-  sigset_t sigs;
-  sigemptyset(&sigs);
-  sigaddset(&sigs, SIGINT);
-  sigaddset(&sigs, SIGTERM);
-  sigaddset(&sigs, SIGUSR1);
-  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
 
   const runtime::ProcessSetup ps = runtime::prepare_process();
   for (const auto& w : ps.warnings) std::fprintf(stderr, "convoyd: warning: %s\n", w.c_str());

@@ -3,15 +3,20 @@
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -45,6 +50,7 @@ struct RunOptions {
   std::vector<std::string> wrapper;  // run convoyd under this program (absolute path first)
   bool no_rtprio = false;            // RLIMIT_RTPRIO 0 (a second way to SCHED_FIFO without root)
   bool sigint_ignored = false;       // SIGINT ignored, as a shell starts a background job
+  std::function<void(pid_t)> after_start;  // called with convoyd's pid, before waiting for it
 };
 
 Result run_convoyd(std::vector<std::string> args, const RunOptions& opt = {}) {
@@ -68,6 +74,7 @@ Result run_convoyd(std::vector<std::string> args, const RunOptions& opt = {}) {
     execv(argv[0], argv.data());
     _exit(127);
   }
+  if (opt.after_start) opt.after_start(pid);
   if (opt.signal_after_s > 0.0) {
     std::this_thread::sleep_for(std::chrono::duration<double>(opt.signal_after_s));
     kill(pid, opt.sig);
@@ -126,7 +133,7 @@ TEST(Convoyd, WithoutCapSysNiceEveryThreadRunsSchedOtherAndSaysSo) {
   const std::string json = tmp("nocap.json");
   const Result r = run_convoyd({"--hal", "mock", "--profile", "1.5", "--profile-json", json, "--dds-config",
                                 kConfigDir + "/dds/mesh.xml", "--domain", "74", "--convoy-id", std::to_string(getpid())},
-                               {.signal_after_s = 0.0, .sig = SIGTERM, .wrapper = wrapper, .no_rtprio = true, .sigint_ignored = false});
+                               {.signal_after_s = 0.0, .sig = SIGTERM, .wrapper = wrapper, .no_rtprio = true, .sigint_ignored = false, .after_start = {}});
   if (r.exit_code == 127 || r.err.find("setpriv:") != std::string::npos) GTEST_SKIP() << "setpriv refused: " << r.err;
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("DDS receive thread: SCHED_FIFO 55 not permitted"), std::string::npos) << r.err;
@@ -190,7 +197,7 @@ void expect_clean_signal_stop(int sig, const char* name, bool sigint_ignored = f
   const std::string domain = sig == SIGINT ? (sigint_ignored ? "60" : "61") : "62";
   const Result r = run_convoyd({"--hal", "mock", "--profile-json", json, "--dds-config", kConfigDir + "/dds/loopback.xml",
                                 "--domain", domain},
-                               {.signal_after_s = 2.0, .sig = sig, .wrapper = {}, .no_rtprio = false, .sigint_ignored = sigint_ignored});
+                               {.signal_after_s = 2.0, .sig = sig, .wrapper = {}, .no_rtprio = false, .sigint_ignored = sigint_ignored, .after_start = {}});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find(std::string("stopped by ") + name), std::string::npos) << r.out;
   const auto j = read_json(json);
@@ -207,6 +214,63 @@ TEST(Convoyd, SigintStopsTheActuatorsAndExitsZero) { expect_clean_signal_stop(SI
 // signals even when ignored).
 TEST(Convoyd, SigintStopsItEvenWhenStartedWithSigintIgnored) {
   expect_clean_signal_stop(SIGINT, "SIGINT", true);
+}
+
+// Whether `pid`'s main thread has `sig` blocked (SigBlk in /proc/PID/status).
+bool signal_blocked(pid_t pid, int sig) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.rfind("SigBlk:", 0) == 0) return (std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1U;
+  }
+  return false;
+}
+
+// A stop asked for while convoyd is still starting up (here: DDS up, then held in the
+// last start-up step, opening its log, which is a FIFO nobody reads yet) must not be
+// lost. Started with SIGINT ignored, an unblocked SIGINT would be discarded, and convoyd
+// would run on (here until --profile ends it, so a failure cannot hang the test).
+TEST(Convoyd, ASigintDuringStartUpIsKeptAndStopsItOnceRunning) {
+  const std::string fifo = tmp("startup.fifo"), json = tmp("startup.json");
+  unlink(fifo.c_str());
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
+  bool blocked_in_start_up = false;
+  std::atomic<bool> done{false};
+  std::thread drain;
+  RunOptions opt;
+  opt.sigint_ignored = true;
+  opt.after_start = [&](pid_t pid) {
+    for (int k = 0; k < 500 && !blocked_in_start_up; ++k) {
+      blocked_in_start_up = signal_blocked(pid, SIGINT);
+      if (!blocked_in_start_up) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    kill(pid, SIGINT);
+    // Now let start-up finish: open the FIFO's read end (non-blocking, so a convoyd that
+    // failed before its log cannot hang us) and drain the log until convoyd is gone.
+    drain = std::thread([&] {
+      const int fd = open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+      char buf[1 << 16];
+      while (fd >= 0) {
+        if (read(fd, buf, sizeof buf) <= 0) {
+          if (done.load()) break;
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+      }
+      if (fd >= 0) close(fd);
+    });
+  };
+  const Result r = run_convoyd({"--hal", "mock", "--profile", "10", "--profile-json", json, "--log", fifo,
+                                "--dds-config", kConfigDir + "/dds/loopback.xml", "--domain", "63"},
+                               opt);
+  done.store(true);
+  if (drain.joinable()) drain.join();
+  unlink(fifo.c_str());
+  EXPECT_TRUE(blocked_in_start_up) << "SIGINT was not blocked while convoyd was starting up";
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("stopped by SIGINT"), std::string::npos) << r.out;
+  const auto j = read_json(json);
+  EXPECT_EQ(j["stop_signal"], "SIGINT");
+  EXPECT_EQ(j["vehicle"]["last_command_speed"].get<double>(), 0.0);
 }
 
 // The counter must catch an allocation made on the real-time path, end to end.
