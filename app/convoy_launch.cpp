@@ -203,7 +203,7 @@ int main(int argc, char** argv) {
   app.add_option("--kill", kills, "I@T: SIGKILL truck I at T s");
   app.add_option("--cut", cuts, "I@T1-T2: cut truck I off the network from T1 to T2 s (needs --netns)");
   app.add_flag("--json", json, "print the result as one JSON object");
-  app.add_option("--out", out_dir, "keep each truck's output and JSON here (default: a temporary directory)");
+  app.add_option("--out", out_dir, "keep each truck's output, JSON report and CSV log here (default: a temporary directory)");
   app.add_option("--convoyd", convoyd, "the convoyd binary")->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -311,12 +311,13 @@ int main(int argc, char** argv) {
       t.json = out_dir + "/truck" + std::to_string(i) + ".json";
       t.out = out_dir + "/truck" + std::to_string(i) + ".out";
       t.err = out_dir + "/truck" + std::to_string(i) + ".err";
+      const std::string csv = out_dir + "/truck" + std::to_string(i) + ".csv";
       std::vector<std::string> a;
       if (netns) a = {"ip", "netns", "exec", nets->ns(i)};
       a.insert(a.end(), {convoyd, "--hal", "mock", "--config", config_file, "--scenario", scenario_file, "--truck",
                          std::to_string(i), "--convoy-size", std::to_string(L), "--domain", std::to_string(domain),
                          "--convoy-id", std::to_string(convoy_id),
-                         "--dds-config", dds_config, "--profile-json", t.json});
+                         "--dds-config", dds_config, "--profile-json", t.json, "--log", csv});
       std::fprintf(log, "+ truck %d:", i);
       for (const auto& s : a) std::fprintf(log, " %s", s.c_str());
       std::fprintf(log, "\n");

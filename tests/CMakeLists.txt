@@ -28,6 +28,7 @@ convoy_test(test_model   LABELS unit SOURCES unit/test_model.cpp   LIBS convoy::
 convoy_test(test_path    LABELS unit SOURCES unit/test_path.cpp    LIBS convoy::control)
 convoy_test(test_cost    LABELS unit SOURCES unit/test_cost.cpp    LIBS convoy::control)
 convoy_test(test_references LABELS unit SOURCES unit/test_references.cpp LIBS convoy::control)
+convoy_test(test_far_neighbours LABELS unit SOURCES unit/test_far_neighbours.cpp LIBS convoy::control convoy::config)
 convoy_test(test_box_qp  LABELS unit SOURCES unit/test_box_qp.cpp  LIBS convoy::control)
 convoy_test(test_ilqr    LABELS unit SOURCES unit/test_ilqr.cpp    LIBS convoy::control convoy_ipopt_ocp)
 convoy_test(test_nonfinite LABELS unit SOURCES unit/test_nonfinite.cpp LIBS convoy::control convoy::config)

@@ -49,6 +49,7 @@ TEST(ConvoyReferences, DesiredGapAndWeightsFollowThePaper) {
 TEST(ConvoyReferences, LeadAndFollowReferencesAreDrefAlongTheCurvedPath) {
   auto path = circle_path();
   ConvoyGains g;
+  g.pull_max = 100.0;  // the paper's geometry, unclamped (the clamp has its own test)
   const VehicleParams vp;
   const BicycleModel model(vp, 0.05);
   ConvoyInputs in;
@@ -83,6 +84,35 @@ TEST(ConvoyReferences, LeadAndFollowReferencesAreDrefAlongTheCurvedPath) {
     // Own tracking reference advances at the target speed.
     EXPECT_NEAR(path->project(refs->traj[k].head<2>()).s, 30.0 + 5.0 * 0.05 * k, 1e-6);
   }
+}
+
+// Beyond pull_max, a follower's reference stops pull_max behind the truck and a lead's
+// pull_max ahead of the truck's own v_t reference; the speeds stay the neighbours'.
+TEST(ConvoyReferences, NeighbourReferencesStayWithinPullMaxOfTheTruck) {
+  auto path = circle_path();
+  ConvoyGains g;
+  g.pull_max = 3.0;
+  const VehicleParams vp;
+  const BicycleModel model(vp, 0.05);
+  ConvoyInputs in;
+  in.target_speed = 5.0;
+  in.ego = on_circle(*path, 50.0, 5.0, vp.wheelbase_m).x;
+  in.lead = on_circle(*path, 80.0, 5.0, vp.wheelbase_m);    // 30 m ahead
+  in.follow = on_circle(*path, 25.0, 0.0, vp.wheelbase_m);  // stopped 25 m behind
+  auto refs = std::make_unique<ConvoyReferences<N>>();
+  ASSERT_EQ(build_references(*path, in, g, model, *refs), ReferenceStatus::kOk);
+  for (int k = 0; k <= N; ++k) {
+    EXPECT_NEAR(path->project(refs->follow_ref[k].head<2>()).s, 50.0 - 3.0, 1e-6) << k;
+    EXPECT_NEAR(refs->follow_ref[k](kV), 0.0, 1e-12) << k;
+    EXPECT_NEAR(path->project(refs->lead_ref[k].head<2>()).s, 50.0 + 5.0 * 0.05 * k + 3.0, 1e-6) << k;
+    EXPECT_NEAR(refs->lead_ref[k](kV), 5.0, 1e-12) << k;
+  }
+  // Within pull_max, the paper's references are untouched.
+  in.lead = on_circle(*path, 54.0, 5.0, vp.wheelbase_m);
+  in.follow = on_circle(*path, 46.5, 5.0, vp.wheelbase_m);
+  ASSERT_EQ(build_references(*path, in, g, model, *refs), ReferenceStatus::kOk);
+  EXPECT_NEAR(path->project(refs->lead_ref[0].head<2>()).s, 54.0 - refs->d_ref_lead, 1e-6);
+  EXPECT_NEAR(path->project(refs->follow_ref[0].head<2>()).s, 46.5 + refs->d_ref_follow, 1e-6);
 }
 
 TEST(ConvoyReferences, TrackingReferenceWaitsBehindAStoppedLead) {

@@ -8,7 +8,8 @@
 //  * neighbour predictions: open-loop rollouts of the same model from the neighbour's
 //    current state, holding its current speed (accel 0) and steering;
 //  * d_ref = lambda1 v_t + lambda2 (v_rear - v_front) + K for each pair, not below K;
-//  * w_{i,j} from the current Euclidean distance, multiplying Q_lead and Q_follow.
+//  * w_{i,j} from the current Euclidean distance, multiplying Q_lead and Q_follow;
+//  * not in the paper: both neighbour references are held within pull_max of the truck.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -43,6 +44,14 @@ struct ConvoyGains {
   double w_max = 10.0;      // cap on w_{i,j} [-], keeps the problem conditioned
   double dist_floor = 0.1;  // [m], lower bound of dist_{i,j} in w's denominator
   double projection_window = 15.0;  // [m], search window around a known arc length
+  // How far along the path a neighbour reference may pull [m]: a follower's reference is
+  // never more than this behind the truck's position now, a lead's never more than this
+  // ahead of the truck's own v_t reference. Without it, a neighbour far from its place
+  // (a follower that stopped while cut off and is heard again 25 m behind) puts a
+  // reference far along a curved path, and the quadratic cost's optimum lies off the
+  // path, toward it: the truck turns back across the curve. Clamped, it waits on its
+  // path for a follower far behind and catches up along it behind a lead far ahead.
+  double pull_max = 3.0;
 };
 
 struct ConvoyInputs {
@@ -119,7 +128,8 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
     yaw_prev = out.traj[k](kYaw);
   }
 
-  // Predicts a neighbour and places the reference d_ref behind (sign -1) or ahead (+1).
+  // Predicts a neighbour and places the reference d_ref behind (sign -1) or ahead (+1),
+  // within pull_max of the truck (see ConvoyGains::pull_max).
   auto neighbour = [&](const NeighbourState& n, double d_ref, double sign,
                        std::array<State, N + 1>& pred, std::array<double, N + 1>& pred_s,
                        std::array<State, N + 1>& ref) {
@@ -135,7 +145,9 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
       const PathProjection pp = path.project(pred[k].template head<2>(), s_hint, k == 0 ? win : chained_win);
       pred_s[k] = pp.valid ? pp.s : s_hint;
       s_hint = pred_s[k];
-      ref[k] = detail::path_state(path, pred_s[k] + sign * d_ref, pred[k](kV), yaw_ref);
+      const double s_ref = sign < 0.0 ? std::min(pred_s[k] - d_ref, ego_proj.s + in.target_speed * dt * k + g.pull_max)
+                                      : std::max(pred_s[k] + d_ref, ego_proj.s - g.pull_max);
+      ref[k] = detail::path_state(path, s_ref, pred[k](kV), yaw_ref);
       yaw_ref = ref[k](kYaw);
     }
   };
