@@ -352,6 +352,7 @@ int main(int argc, char** argv) {
     const auto& g = tc.controller.gains;
     const double wheelbase = tc.controller.vehicle.wheelbase_m;
     std::vector<TruthTrack> truth(static_cast<std::size_t>(L) + 1);
+    std::vector<double> max_speed(static_cast<std::size_t>(L) + 1, 0.0);  // from truth [m/s]
     std::array<comms::TruthState, 64> buf{};
     std::set<std::pair<int, int>> touching;
     int collisions = 0;
@@ -420,6 +421,7 @@ int main(int argc, char** argv) {
           const auto& s = buf[static_cast<std::size_t>(k)];
           if (s.truck < 1 || s.truck > L) continue;
           truth[s.truck] = {true, s, now, now};
+          if (std::isfinite(s.speed)) max_speed[s.truck] = std::max(max_speed[s.truck], s.speed);
         }
       }
       bool all = true;
@@ -503,7 +505,8 @@ int main(int argc, char** argv) {
     std::map<int, nlohmann::json> reports;
     for (auto& tr : trucks) {
       const bool clean = tr.exited && WIFEXITED(tr.status) && WEXITSTATUS(tr.status) == 0;
-      nlohmann::json info = {{"truck", tr.index}, {"killed", tr.killed_by_us}, {"clean_exit", clean}};
+      nlohmann::json info = {{"truck", tr.index}, {"killed", tr.killed_by_us}, {"clean_exit", clean},
+                             {"max_speed_mps", max_speed[static_cast<std::size_t>(tr.index)]}};
       if (!tr.killed_by_us && !clean) rc = kExitFailure;
       std::ifstream f(tr.json);
       if (f) {

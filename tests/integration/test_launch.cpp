@@ -121,6 +121,14 @@ TEST(Launch, NetnsCutDegradesThenRejoins) {
     EXPECT_EQ((*back)["reason"], "recovered");
   }
   EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
+  // Truck 3 stopped while cut off and is heard again far behind: trucks 1 and 2 wait for
+  // it on their path. Before convoy.pull_max, truck 2 turned back toward it and all three
+  // ran at speed_max (10 m/s) with v_t = 6.
+  for (const auto& pt : r["per_truck"]) {
+    if (pt["truck"].get<int>() <= 2) {
+      EXPECT_LT(pt["max_speed_mps"].get<double>(), 7.0) << pt.dump();
+    }
+  }
   expect_clean(r);
 }
 
