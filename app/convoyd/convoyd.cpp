@@ -342,7 +342,7 @@ void control_task(Shared& sh, Setup& su) {
   mp.init_timeout_s = rp.init_timeout_s;
   mp.fallbacks_to_stop = rp.fallbacks_to_stop;
   runtime::ModeMachine machine(mp);
-  runtime::ControlledStop stop, lead_stop;
+  runtime::ControlledStop stop, lead_stop, follow_stop;
   const bool lead_expected = rp.truck_index > 1;
   const bool follow_expected = rp.truck_index < rp.convoy_size;
   const bool leader = rp.truck_index == 1;
@@ -446,6 +446,7 @@ void control_task(Shared& sh, Setup& su) {
       case RunMode::kConvoy:
       case RunMode::kDegraded: {
         if (!(lead_expected && !lead_fresh)) lead_stop.clear();
+        if (!(follow_expected && !follow_fresh)) follow_stop.clear();
         // v_t: the station's for truck 1 (else the scenario's); the lead's for the rest,
         // passed down the convoy.
         if (leader) {
@@ -468,6 +469,13 @@ void control_task(Shared& sh, Setup& su) {
         out = su.stack->step(in, t);
         stack_fallback = out.mode == stack::Mode::kFallback;
         cmd = out.cmd;
+        // v_t 0 alone stops a first truck, but a middle truck's lead term keeps it with a
+        // lead that does not know: the stop at runtime.stop_decel makes it wait, and its
+        // lead then waits for it through its own follow term (the paper's tunnel case).
+        if (follow_expected && !follow_fresh) {
+          if (!follow_stop.active()) follow_stop.start(ego.speed_measured, cmd.steer, rp.stop_decel);
+          cmd.speed = std::min(cmd.speed, follow_stop.next(dt).speed);
+        }
         // Lead lost: we no longer know where it is. Stop at the deceleration limit, the
         // stack still steering along the path.
         if (lead_expected && !lead_fresh) {
@@ -482,6 +490,7 @@ void control_task(Shared& sh, Setup& su) {
       case RunMode::kSafeStop:
       case RunMode::kFault:
         lead_stop.clear();
+        follow_stop.clear();
         if (!stop.active()) stop.start(ego.speed_measured, last.steer, rp.stop_decel);
         cmd = stop.next(dt);
         break;

@@ -5,18 +5,23 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
+#include <sstream>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
 namespace {
 
-nlohmann::json launch(const std::string& args) {
+// `inspect`, when given, sees the output directory (truckN.csv logs ...) before it goes.
+nlohmann::json launch(const std::string& args, const std::function<void(const std::string&)>& inspect = {}) {
   // The trucks' outputs go to a directory of this test's own, removed afterwards.
   static int run = 0;
   const std::string out_dir = "/tmp/convoy_launch_test_" + std::to_string(getpid()) + "_" + std::to_string(++run);
@@ -31,6 +36,7 @@ nlohmann::json launch(const std::string& args) {
   while (std::fgets(buf, sizeof buf, p)) out += buf;
   const int status = pclose(p);
   EXPECT_EQ(WEXITSTATUS(status), 0) << out;
+  if (inspect) inspect(out_dir);
   const auto brace = out.rfind("\n{");
   const std::string line = out.substr(brace == std::string::npos ? 0 : brace + 1);
   try {
@@ -39,6 +45,27 @@ nlohmann::json launch(const std::string& args) {
     ADD_FAILURE() << "no JSON in: " << out;
     return {};
   }
+}
+
+// The lowest and highest speed (column v of convoyd's log) between t0 and t1 [s of the log].
+std::pair<double, double> speed_range(const std::string& csv, double t0, double t1) {
+  std::ifstream f(csv);
+  std::string line;
+  std::getline(f, line);  // header: t,mode,reason,stack_mode,solve_status,iterations,px,py,yaw,v,...
+  double lo = 1e9, hi = -1e9;
+  while (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::string field;
+    double t = 0.0, v = 0.0;
+    for (int col = 0; col <= 9 && std::getline(ss, field, ','); ++col) {
+      if (col == 0) t = std::stod(field);
+      if (col == 9) v = std::stod(field);
+    }
+    if (t < t0 || t > t1) continue;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  return {lo, hi};
 }
 
 const nlohmann::json* first_change(const nlohmann::json& r, int truck, const std::string& to, double after) {
@@ -108,7 +135,10 @@ TEST(Launch, MiddleTruckDiesItsNeighboursDetectAndStop) {
 
 TEST(Launch, NetnsCutDegradesThenRejoins) {
   if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
-  const auto r = launch("--trucks 3 --duration 22 --netns --cut 3@10-15");
+  std::pair<double, double> waiting[3];
+  const auto r = launch("--trucks 3 --duration 22 --netns --cut 3@10-15", [&](const std::string& dir) {
+    for (int i = 1; i <= 3; ++i) waiting[i - 1] = speed_range(dir + "/truck" + std::to_string(i) + ".csv", 13.5, 14.8);
+  });
   ASSERT_TRUE(r.is_object());
   EXPECT_TRUE(r["netns"].get<bool>());
   for (int t : {2, 3}) {
@@ -121,8 +151,11 @@ TEST(Launch, NetnsCutDegradesThenRejoins) {
     EXPECT_EQ((*back)["reason"], "recovered");
   }
   EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
-  // Truck 3 stopped while cut off and is heard again far behind: trucks 1 and 2 wait for
-  // it on their path. Before convoy.pull_max, truck 2 turned back toward it and all three
+  // Cut off, truck 3 has lost its lead and stops; truck 2 has lost its follower and stops
+  // to wait, and truck 1 waits for truck 2 (the paper's tunnel case). Before the stop on a
+  // lost follower, trucks 1 and 2 drove on at about 4 m/s.
+  for (int i = 0; i < 3; ++i) EXPECT_LT(waiting[i].second, 0.5) << "truck " << i + 1 << " did not wait";
+  // Truck 3 is heard again far behind: trucks 1 and 2 wait for it on their path. Before convoy.pull_max, truck 2 turned back toward it and all three
   // ran at speed_max (10 m/s) with v_t = 6.
   for (const auto& pt : r["per_truck"]) {
     if (pt["truck"].get<int>() <= 2) {
