@@ -526,6 +526,8 @@ int main(int argc, char** argv) {
                                     {"reason", m["reason"]}});
           }
           info["rt_allocations_after_init"] = j["rt_allocations_after_init"];
+          // Where its log's time 0 lies on the launch clock: log t + log_t0_s = launch t.
+          info["log_t0_s"] = j["t0_real_s"].get<double>() - static_cast<double>(start_real) * 1e-9;
           info["final_mode"] = j["final_mode"];
           info["final_speed"] = j["vehicle"]["speed"];
           info["dds_receive_thread"] = j.value("dds_receive_thread", "");

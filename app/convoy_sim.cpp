@@ -46,7 +46,6 @@ sim::SimParams sim_params(const std::string& config) {
   p.base.steer_max = p.controller.vehicle.steer_max;
   p.base.min_gap = p.controller.gains.k_min_gap;
   p.base.headway = p.controller.gains.lambda1;
-  p.base.max_speed = p.controller.vehicle.speed_max;
   return p;
 }
 

@@ -260,7 +260,7 @@ TEST(Convoyd, ASigintDuringStartUpIsKeptAndStopsItOnceRunning) {
     });
   };
   const Result r = run_convoyd({"--hal", "mock", "--profile", "10", "--profile-json", json, "--log", fifo,
-                                "--dds-config", kConfigDir + "/dds/loopback.xml", "--domain", "63"},
+                                "--dds-config", kConfigDir + "/dds/loopback.xml", "--domain", "65"},
                                opt);
   done.store(true);
   if (drain.joinable()) drain.join();

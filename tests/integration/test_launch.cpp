@@ -47,25 +47,36 @@ nlohmann::json launch(const std::string& args, const std::function<void(const st
   }
 }
 
-// The lowest and highest speed (column v of convoyd's log) between t0 and t1 [s of the log].
-std::pair<double, double> speed_range(const std::string& csv, double t0, double t1) {
-  std::ifstream f(csv);
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+// The highest speed (column v of a convoyd log's text) between t0 and t1 [s of the log],
+// and how many rows that window held (0: nothing was checked).
+std::pair<double, int> top_speed(const std::string& csv, double t0, double t1) {
+  std::istringstream f(csv);
   std::string line;
   std::getline(f, line);  // header: t,mode,reason,stack_mode,solve_status,iterations,px,py,yaw,v,...
-  double lo = 1e9, hi = -1e9;
+  double hi = -1e9;
+  int rows = 0;
   while (std::getline(f, line)) {
     std::stringstream ss(line);
     std::string field;
     double t = 0.0, v = 0.0;
-    for (int col = 0; col <= 9 && std::getline(ss, field, ','); ++col) {
-      if (col == 0) t = std::stod(field);
-      if (col == 9) v = std::stod(field);
+    int col = 0;
+    for (; col <= 9 && std::getline(ss, field, ','); ++col) {
+      if (col != 0 && col != 9) continue;  // mode and reason are words
+      char* end = nullptr;
+      const double x = std::strtod(field.c_str(), &end);
+      if (end == field.c_str()) break;  // a cut-off last line
+      (col == 0 ? t : v) = x;
     }
-    if (t < t0 || t > t1) continue;
-    lo = std::min(lo, v);
+    if (col <= 9 || t < t0 || t > t1) continue;
     hi = std::max(hi, v);
+    ++rows;
   }
-  return {lo, hi};
+  return {hi, rows};
 }
 
 const nlohmann::json* first_change(const nlohmann::json& r, int truck, const std::string& to, double after) {
@@ -135,9 +146,9 @@ TEST(Launch, MiddleTruckDiesItsNeighboursDetectAndStop) {
 
 TEST(Launch, NetnsCutDegradesThenRejoins) {
   if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
-  std::pair<double, double> waiting[3];
+  std::string logs[3];
   const auto r = launch("--trucks 3 --duration 22 --netns --cut 3@10-15", [&](const std::string& dir) {
-    for (int i = 1; i <= 3; ++i) waiting[i - 1] = speed_range(dir + "/truck" + std::to_string(i) + ".csv", 13.5, 14.8);
+    for (int i = 1; i <= 3; ++i) logs[i - 1] = slurp(dir + "/truck" + std::to_string(i) + ".csv");
   });
   ASSERT_TRUE(r.is_object());
   EXPECT_TRUE(r["netns"].get<bool>());
@@ -151,14 +162,24 @@ TEST(Launch, NetnsCutDegradesThenRejoins) {
     EXPECT_EQ((*back)["reason"], "recovered");
   }
   EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
-  // Cut off, truck 3 has lost its lead and stops; truck 2 has lost its follower and stops
-  // to wait, and truck 1 waits for truck 2 (the paper's tunnel case). Before the stop on a
-  // lost follower, trucks 1 and 2 drove on at about 4 m/s.
-  for (int i = 0; i < 3; ++i) EXPECT_LT(waiting[i].second, 0.5) << "truck " << i + 1 << " did not wait";
-  // Truck 3 is heard again far behind: trucks 1 and 2 wait for it on their path. Before convoy.pull_max, truck 2 turned back toward it and all three
-  // ran at speed_max (10 m/s) with v_t = 6.
+  // Windows on the launch clock (the cut is 10-15 s), moved onto each truck's log clock.
   for (const auto& pt : r["per_truck"]) {
-    if (pt["truck"].get<int>() <= 2) {
+    const int i = pt["truck"].get<int>();
+    ASSERT_TRUE(pt["log_t0_s"].is_number()) << pt.dump();
+    const double t0 = pt["log_t0_s"].get<double>();
+    // Cut off, truck 3 has lost its lead and stops; truck 2 has lost its follower and
+    // stops to wait, and truck 1 waits for truck 2 (the paper's tunnel case). Before the
+    // stop on a lost follower, trucks 1 and 2 drove on at about 4 m/s.
+    const auto [cut_top, cut_rows] = top_speed(logs[i - 1], 13.5 - t0, 14.8 - t0);
+    EXPECT_GT(cut_rows, 50) << "truck " << i;
+    EXPECT_LT(cut_top, 0.5) << "truck " << i << " did not wait";
+    // Truck 3 is heard again far behind: trucks 1 and 2 wait for it on their path, then
+    // drive on at v_t 6. Before convoy.pull_max, truck 2 turned back toward it and all
+    // three ran at speed_max (10 m/s). Truck 3 itself catches up faster than v_t.
+    if (i <= 2) {
+      const auto [after_top, after_rows] = top_speed(logs[i - 1], 15.0 - t0, 21.5 - t0);
+      EXPECT_GT(after_rows, 300) << "truck " << i;
+      EXPECT_LT(after_top, 7.0) << "truck " << i;
       EXPECT_LT(pt["max_speed_mps"].get<double>(), 7.0) << pt.dump();
     }
   }

@@ -79,10 +79,13 @@ TEST(Simulator, StuckLeaderStopsTheConvoyWithoutCollision) {
 // setpoint cap below it once held the truck at 9 m/s), and a lower speed_max caps v_t.
 TEST(Simulator, LeaderReachesVehicleSpeedMaxAndNeverExceedsIt) {
   const auto sc = scenario("straight.yaml", 20.0);
+  for (const auto kind : {sim::ControllerKind::kConvoy, sim::ControllerKind::kBase})
   for (const double speed_max : {10.0, 7.0}) {
+    SCOPED_TRACE(sim::to_string(kind));
     sim::SimParams p = params();
     p.controller.vehicle.speed_max = speed_max;
     sim::RunOptions o;
+    o.controller = kind;
     o.trucks = 1;
     o.speed = 10.0;
     o.record = true;

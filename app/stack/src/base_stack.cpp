@@ -1,11 +1,20 @@
 #include "convoy/stack/base_stack.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace convoy::stack {
 
+namespace {
+// The truck's vehicle.speed_max caps the baseline as it caps the convoy controller.
+control::BaseParams capped(control::BaseParams p, double speed_max) {
+  p.max_speed = std::min(p.max_speed, speed_max);
+  return p;
+}
+}  // namespace
+
 BaseStack::BaseStack(const control::BaseParams& p, const StackParams& sp, const control::Path* path)
-    : ctl_(p), sp_(sp), path_(path, sp.breadcrumb_spacing_m) {}
+    : ctl_(capped(p, sp.controller.vehicle.speed_max)), sp_(sp), path_(path, sp.breadcrumb_spacing_m) {}
 
 StackOutputs BaseStack::step(const StackInputs& in, double t) {
   StackOutputs out;

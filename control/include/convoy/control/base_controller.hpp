@@ -27,7 +27,7 @@ struct BaseParams {
   double k_rate = 0.0;           // [-]
   double lookahead_min = 1.0;    // [m]
   double lookahead_gain = 0.35;  // [s]
-  double max_speed = 9.0;        // [m/s]
+  double max_speed = 12.0;       // [m/s]; stack::BaseStack lowers it to vehicle.speed_max
   double projection_window = 15.0;  // [m]
 };
 
