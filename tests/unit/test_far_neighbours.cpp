@@ -15,7 +15,6 @@ using namespace convoy::control;
 
 namespace {
 
-constexpr int N = 40;
 constexpr double kR = 20.0;
 
 std::unique_ptr<Path> circle_path() {
@@ -42,9 +41,11 @@ struct Trace {
 
 // Runs the controller for `seconds`; lead and follow are scripted along the path at their
 // speed (lead_s0 / follow_s0 NaN: no such neighbour).
-Trace drive(double ego_s0, double ego_v0, double lead_s0, double lead_v, double follow_s0, double follow_v,
+template <int N>
+Trace drive_n(double ego_s0, double ego_v0, double lead_s0, double lead_v, double follow_s0, double follow_v,
             double v_t, double seconds) {
-  const ControllerParams p = convoy::config::load_controller_config(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
+  ControllerParams p = convoy::config::load_controller_config(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
+  p.horizon = N;
   auto path = circle_path();
   auto c = std::make_unique<ConvoyController<N>>(p);
   const BicycleModel plant(p.vehicle, p.dt);
@@ -75,6 +76,23 @@ Trace drive(double ego_s0, double ego_v0, double lead_s0, double lead_v, double 
   return tr;
 }
 
+// Every horizon the config allows (control.horizon 20, 40 or 80).
+template <typename F>
+void for_each_horizon(F f) {
+  {
+    SCOPED_TRACE("horizon 20");
+    f(&drive_n<20>);
+  }
+  {
+    SCOPED_TRACE("horizon 40");
+    f(&drive_n<40>);
+  }
+  {
+    SCOPED_TRACE("horizon 80");
+    f(&drive_n<80>);
+  }
+}
+
 constexpr double kNone = kNaN;
 
 }  // namespace
@@ -82,28 +100,34 @@ constexpr double kNone = kNaN;
 // The middle truck after a cut: its lead drives on close ahead, its follower stopped 25 m
 // behind and is heard again. It may slow down; it may not turn back toward the follower.
 TEST(FarNeighbours, AMiddleTruckDoesNotTurnBackTowardAFollowerFarBehind) {
-  const Trace tr = drive(100.0, 6.0, 103.2, 6.0, 75.0, 0.0, 6.0, 4.0);
-  EXPECT_LT(tr.max_lateral, 0.5);
-  EXPECT_GE(tr.min_ds, -1e-3);
-  EXPECT_LT(tr.max_speed, 6.5);
+  for_each_horizon([](auto drive) {
+    const Trace tr = drive(100.0, 6.0, 103.2, 6.0, 75.0, 0.0, 6.0, 4.0);
+    EXPECT_LT(tr.max_lateral, 0.5);
+    EXPECT_GE(tr.min_ds, -0.01);  // mm: the model step overshooting v = 0 when it brakes to a stop
+    EXPECT_LT(tr.max_speed, 6.5);
+  });
 }
 
 // Truck 1 with a follower stopped far behind: the paper's tunnel case, it waits for it.
 TEST(FarNeighbours, TheFirstTruckWaitsOnItsPathForAFollowerFarBehind) {
-  const Trace tr = drive(100.0, 6.0, kNone, 0.0, 75.0, 0.0, 6.0, 5.0);
-  EXPECT_LT(tr.max_lateral, 0.5);
-  EXPECT_GE(tr.min_ds, -1e-3);
-  EXPECT_LT(tr.max_speed, 6.5);
-  EXPECT_LT(tr.final_speed, 0.5);
+  for_each_horizon([](auto drive) {
+    const Trace tr = drive(100.0, 6.0, kNone, 0.0, 75.0, 0.0, 6.0, 5.0);
+    EXPECT_LT(tr.max_lateral, 0.5);
+    EXPECT_GE(tr.min_ds, -0.01);  // mm: the model step overshooting v = 0 when it brakes to a stop
+    EXPECT_LT(tr.max_speed, 6.5);
+    EXPECT_LT(tr.final_speed, 0.5);
+  });
 }
 
 // The last truck after a cut: its lead is 25 m ahead at v_t. It catches up along the path,
 // faster than v_t, without cutting across the circle toward the lead.
 TEST(FarNeighbours, ATruckFarBehindItsLeadCatchesUpAlongThePath) {
-  const double lead_s0 = 125.0, seconds = 10.0;
-  const Trace tr = drive(100.0, 0.0, lead_s0, 6.0, kNone, 0.0, 6.0, seconds);
-  EXPECT_LT(tr.max_lateral, 0.5);
-  EXPECT_GE(tr.min_ds, -1e-3);
-  const double gap_end = lead_s0 + 6.0 * seconds - tr.final_s;
-  EXPECT_LT(gap_end, 10.0);  // closed most of the 25 m
+  for_each_horizon([](auto drive) {
+    const double lead_s0 = 125.0, seconds = 10.0;
+    const Trace tr = drive(100.0, 0.0, lead_s0, 6.0, kNone, 0.0, 6.0, seconds);
+    EXPECT_LT(tr.max_lateral, 0.5);
+    EXPECT_GE(tr.min_ds, -0.01);  // mm: the model step overshooting v = 0 when it brakes to a stop
+    const double gap_end = lead_s0 + 6.0 * seconds - tr.final_s;
+    EXPECT_LT(gap_end, 10.0);  // closed most of the 25 m
+  });
 }

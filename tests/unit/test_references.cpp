@@ -1,4 +1,5 @@
 // Reference geometry of the convoy cost (paper section 4.2).
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -106,6 +107,22 @@ TEST(ConvoyReferences, NeighbourReferencesStayWithinPullMaxOfTheTruck) {
     EXPECT_NEAR(refs->follow_ref[k](kV), 0.0, 1e-12) << k;
     EXPECT_NEAR(path->project(refs->lead_ref[k].head<2>()).s, 50.0 + 5.0 * 0.05 * k + 3.0, 1e-6) << k;
     EXPECT_NEAR(refs->lead_ref[k](kV), 5.0, 1e-12) << k;
+  }
+  // x_traj waits for the stopped follower: held where the truck is, at its speed 0.
+  for (int k = 0; k <= N; ++k) {
+    EXPECT_NEAR(path->project(refs->traj[k].head<2>()).s, 50.0, 1e-6) << k;
+    EXPECT_NEAR(refs->traj[k](kV), 0.0, 1e-12) << k;
+  }
+  // A follower 5 m behind its place (d_ref + pull_max = 5.75 m back at 50 - 10.75):
+  // x_traj runs at v_t until pull_max past the follow reference, then at its speed.
+  in.lead.reset();
+  in.follow = on_circle(*path, 50.0 - 10.75, 2.0, vp.wheelbase_m);
+  ASSERT_EQ(build_references(*path, in, g, model, *refs), ReferenceStatus::kOk);
+  for (int k = 0; k <= N; ++k) {
+    const double free_s = 50.0 + 5.0 * 0.05 * k;
+    const double bound = refs->follow_pred_s[k] + refs->d_ref_follow + 3.0;
+    EXPECT_NEAR(path->project(refs->traj[k].head<2>()).s, std::max(std::min(free_s, bound), 50.0), 1e-6) << k;
+    EXPECT_NEAR(refs->traj[k](kV), free_s > bound ? 2.0 : 5.0, 1e-12) << k;
   }
   // Within pull_max, the paper's references are untouched.
   in.lead = on_circle(*path, 54.0, 5.0, vp.wheelbase_m);

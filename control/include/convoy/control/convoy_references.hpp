@@ -9,7 +9,8 @@
 //    current state, holding its current speed (accel 0) and steering;
 //  * d_ref = lambda1 v_t + lambda2 (v_rear - v_front) + K for each pair, not below K;
 //  * w_{i,j} from the current Euclidean distance, multiplying Q_lead and Q_follow;
-//  * not in the paper: both neighbour references are held within pull_max of the truck.
+//  * not in the paper: both neighbour references are held within pull_max of the truck,
+//    and x_traj never runs more than pull_max past the follow reference.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -121,12 +122,18 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
   out.ego_s = ego_proj.s;
 
   // Own path-tracking reference: advance along the path at the target speed.
+  std::array<double, N + 1> traj_s;
   double yaw_prev = in.ego(kYaw);
   for (int k = 0; k <= N; ++k) {
-    const double s = ego_proj.s + in.target_speed * dt * k;
-    out.traj[k] = detail::path_state(path, s, in.target_speed, yaw_prev);
+    traj_s[k] = ego_proj.s + in.target_speed * dt * k;
+    out.traj[k] = detail::path_state(path, traj_s[k], in.target_speed, yaw_prev);
     yaw_prev = out.traj[k](kYaw);
   }
+  // Holds x_traj[k] at arc length `bound` (never behind the truck) with at most speed v.
+  auto hold_traj = [&](int k, double bound, double v) {
+    traj_s[k] = std::max(bound, ego_proj.s);
+    out.traj[k] = detail::path_state(path, traj_s[k], std::min(out.traj[k](kV), v), out.traj[k](kYaw));
+  };
 
   // Predicts a neighbour and places the reference d_ref behind (sign -1) or ahead (+1),
   // within pull_max of the truck (see ConvoyGains::pull_max).
@@ -169,10 +176,7 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
   if (out.has_lead) {
     for (int k = 0; k <= N; ++k) {
       const double s_lead_ref = out.lead_pred_s[k] - out.d_ref_lead;
-      if (ego_proj.s + in.target_speed * dt * k > s_lead_ref) {
-        const double yaw_near = out.traj[k](kYaw);
-        out.traj[k] = detail::path_state(path, std::max(s_lead_ref, ego_proj.s), std::min(in.target_speed, out.lead_pred[k](kV)), yaw_near);
-      }
+      if (traj_s[k] > s_lead_ref) hold_traj(k, s_lead_ref, out.lead_pred[k](kV));
     }
   }
   if (out.has_follow) {
@@ -181,6 +185,14 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
     out.w_follow = convoy_weight(g, dist, out.d_ref_follow);
     neighbour(*in.follow, out.d_ref_follow, +1.0, out.follow_pred, out.follow_pred_s,
               out.follow_ref);
+    // Not in the paper: nor does it run more than pull_max past the follow reference. A
+    // follower far behind (stopped, or slower than v_t) is waited for at a standstill or
+    // at its pace, whatever the horizon and weights; the clamped follow reference alone
+    // only pulls back by pull_max, and a truck could creep away from it.
+    for (int k = 0; k <= N; ++k) {
+      const double s_follow_ref = out.follow_pred_s[k] + out.d_ref_follow + g.pull_max;
+      if (traj_s[k] > s_follow_ref) hold_traj(k, s_follow_ref, out.follow_pred[k](kV));
+    }
   } else {
     out.d_ref_follow = 0.0;
     out.w_follow = 0.0;
