@@ -64,7 +64,7 @@ const ParamSpec kSchema[] = {
      "search window around a known arc length when projecting onto the path",
      [](ControllerParams& p, const double* v) { p.gains.projection_window = v[0]; }},
     {"convoy.pull_max", 1, false, 0.5, 50.0, "m",
-     "how far along the path a neighbour reference may pull (a follower's behind the truck, a lead's ahead of v_t)",
+     "how far a neighbour far from its place may pull the truck along the path",
      [](ControllerParams& p, const double* v) { p.gains.pull_max = v[0]; }},
     {"solver.max_iterations", 1, true, 1, 100, "-", "hard cap on iLQR iterations per period",
      [](ControllerParams& p, const double* v) { p.solver.max_iterations = static_cast<int>(v[0]); }},

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "circle_path.hpp"
 #include "convoy/control/convoy_references.hpp"
 
 using namespace convoy::control;
@@ -12,21 +13,10 @@ using namespace convoy::control;
 namespace {
 
 constexpr int N = 20;
-constexpr double kR = 20.0;
+constexpr double kR = convoy::testing::kCircleR;
 
-std::unique_ptr<Path> circle_path() {
-  auto p = std::make_unique<Path>();
-  for (int i = 0; i <= 1200; ++i) {
-    const double a = i * 0.1 / kR;
-    (void)p->append({kR * std::cos(a), kR * std::sin(a)});
-  }
-  return p;
-}
-
-NeighbourState on_circle(const Path& p, double s, double v, double wheelbase) {
-  const Vec2 q = p.point_at(s);
-  return {State(q.x(), q.y(), p.heading_at(s), v), std::atan(wheelbase / kR), s};
-}
+std::unique_ptr<Path> circle_path() { return convoy::testing::circle_path(1200); }
+using convoy::testing::on_circle;
 
 }  // namespace
 
@@ -87,7 +77,7 @@ TEST(ConvoyReferences, LeadAndFollowReferencesAreDrefAlongTheCurvedPath) {
   }
 }
 
-// Beyond pull_max, a follower's reference stops pull_max behind the truck and a lead's
+// A follower's reference is never behind the truck, and a lead's never more than
 // pull_max ahead of the truck's own v_t reference; the speeds stay the neighbours'.
 TEST(ConvoyReferences, NeighbourReferencesStayWithinPullMaxOfTheTruck) {
   auto path = circle_path();
@@ -103,7 +93,7 @@ TEST(ConvoyReferences, NeighbourReferencesStayWithinPullMaxOfTheTruck) {
   auto refs = std::make_unique<ConvoyReferences<N>>();
   ASSERT_EQ(build_references(*path, in, g, model, *refs), ReferenceStatus::kOk);
   for (int k = 0; k <= N; ++k) {
-    EXPECT_NEAR(path->project(refs->follow_ref[k].head<2>()).s, 50.0 - 3.0, 1e-6) << k;
+    EXPECT_NEAR(path->project(refs->follow_ref[k].head<2>()).s, 50.0, 1e-6) << k;
     EXPECT_NEAR(refs->follow_ref[k](kV), 0.0, 1e-12) << k;
     EXPECT_NEAR(path->project(refs->lead_ref[k].head<2>()).s, 50.0 + 5.0 * 0.05 * k + 3.0, 1e-6) << k;
     EXPECT_NEAR(refs->lead_ref[k](kV), 5.0, 1e-12) << k;
@@ -123,7 +113,18 @@ TEST(ConvoyReferences, NeighbourReferencesStayWithinPullMaxOfTheTruck) {
     const double bound = refs->follow_pred_s[k] + refs->d_ref_follow + 3.0;
     EXPECT_NEAR(path->project(refs->traj[k].head<2>()).s, std::max(std::min(free_s, bound), 50.0), 1e-6) << k;
     EXPECT_NEAR(refs->traj[k](kV), free_s > bound ? 2.0 : 5.0, 1e-12) << k;
+    // x_traj held more than pull_max beyond the bound: the follow reference is raised to
+    // it, never left behind a truck that cannot reverse.
+    ASSERT_GE(free_s - bound, 3.0) << k;
+    EXPECT_NEAR(path->project(refs->follow_ref[k].head<2>()).s, path->project(refs->traj[k].head<2>()).s, 1e-6) << k;
   }
+  // 1 m beyond the bound, the follow reference may lie only pull_max - 1 behind x_traj
+  // (continuous between the paper's references and the hold).
+  in.follow = on_circle(*path, 50.0 - 3.0 - 4.0, 5.0, vp.wheelbase_m);  // d_ref 3: 4 m out of place
+  ASSERT_EQ(build_references(*path, in, g, model, *refs), ReferenceStatus::kOk);
+  ASSERT_NEAR(refs->d_ref_follow, 3.0, 1e-12);
+  EXPECT_NEAR(path->project(refs->traj[0].head<2>()).s, 50.0, 1e-6);  // bound at 49: held at the truck
+  EXPECT_NEAR(path->project(refs->follow_ref[0].head<2>()).s, 50.0 - 2.0, 1e-6);  // 46, raised by 1 + 1
   // Within pull_max, the paper's references are untouched.
   in.lead = on_circle(*path, 54.0, 5.0, vp.wheelbase_m);
   in.follow = on_circle(*path, 46.5, 5.0, vp.wheelbase_m);

@@ -9,8 +9,8 @@
 //    current state, holding its current speed (accel 0) and steering;
 //  * d_ref = lambda1 v_t + lambda2 (v_rear - v_front) + K for each pair, not below K;
 //  * w_{i,j} from the current Euclidean distance, multiplying Q_lead and Q_follow;
-//  * not in the paper: both neighbour references are held within pull_max of the truck,
-//    and x_traj never runs more than pull_max past the follow reference.
+//  * not in the paper: a lead's reference at most pull_max ahead of x_traj, a follower's
+//    never behind the truck, and x_traj at most pull_max past the follow reference.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -45,13 +45,15 @@ struct ConvoyGains {
   double w_max = 10.0;      // cap on w_{i,j} [-], keeps the problem conditioned
   double dist_floor = 0.1;  // [m], lower bound of dist_{i,j} in w's denominator
   double projection_window = 15.0;  // [m], search window around a known arc length
-  // How far along the path a neighbour reference may pull [m]: a follower's reference is
-  // never more than this behind the truck's position now, a lead's never more than this
-  // ahead of the truck's own v_t reference. Without it, a neighbour far from its place
-  // (a follower that stopped while cut off and is heard again 25 m behind) puts a
-  // reference far along a curved path, and the quadratic cost's optimum lies off the
-  // path, toward it: the truck turns back across the curve. Clamped, it waits on its
-  // path for a follower far behind and catches up along it behind a lead far ahead.
+  // How far a neighbour far from its place may pull the truck along the path [m]. A
+  // lead's reference is never more than this ahead of the truck's own v_t reference, and
+  // x_traj never runs more than this past the follow reference. (A follower's reference
+  // is never behind the truck at all.) Without these, a neighbour far from its place (a
+  // follower that stopped while cut off and is heard again 25 m behind) puts a reference
+  // far along a curved path, the quadratic cost's optimum lies off the path toward it,
+  // and the truck cuts across the curve or turns back; a truck that cannot reverse turns
+  // round toward any point behind it. Bounded, it stops on its path to wait for a
+  // follower far behind and catches up along it behind a lead far ahead.
   double pull_max = 3.0;
 };
 
@@ -136,7 +138,7 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
   };
 
   // Predicts a neighbour and places the reference d_ref behind (sign -1) or ahead (+1),
-  // within pull_max of the truck (see ConvoyGains::pull_max).
+  // bounded as ConvoyGains::pull_max says.
   auto neighbour = [&](const NeighbourState& n, double d_ref, double sign,
                        std::array<State, N + 1>& pred, std::array<double, N + 1>& pred_s,
                        std::array<State, N + 1>& ref) {
@@ -153,7 +155,7 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
       pred_s[k] = pp.valid ? pp.s : s_hint;
       s_hint = pred_s[k];
       const double s_ref = sign < 0.0 ? std::min(pred_s[k] - d_ref, ego_proj.s + in.target_speed * dt * k + g.pull_max)
-                                      : std::max(pred_s[k] + d_ref, ego_proj.s - g.pull_max);
+                                      : pred_s[k] + d_ref;  // bounded below, after x_traj
       ref[k] = detail::path_state(path, s_ref, pred[k](kV), yaw_ref);
       yaw_ref = ref[k](kYaw);
     }
@@ -185,13 +187,23 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
     out.w_follow = convoy_weight(g, dist, out.d_ref_follow);
     neighbour(*in.follow, out.d_ref_follow, +1.0, out.follow_pred, out.follow_pred_s,
               out.follow_ref);
-    // Not in the paper: nor does it run more than pull_max past the follow reference. A
-    // follower far behind (stopped, or slower than v_t) is waited for at a standstill or
-    // at its pace, whatever the horizon and weights; the clamped follow reference alone
-    // only pulls back by pull_max, and a truck could creep away from it.
+    // Not in the paper: a follower more than pull_max out of place is waited for.
+    //  * x_traj runs at most pull_max past the follow reference, at the follower's speed
+    //    where held (never behind the truck): at a standstill for a stopped follower.
+    //  * The follow reference is raised by however far x_traj is held beyond that, up to
+    //    x_traj itself. A point behind a truck that cannot reverse is one it turns round
+    //    for: with x_traj held at the truck and the follow reference even 0.5 m behind
+    //    it, the truck swerved 0.8 m off a 20 m circle toward a follower 25 m behind.
+    //  Up to pull_max out of place the paper's references are untouched; both bounds
+    //  grow continuously with the excess.
     for (int k = 0; k <= N; ++k) {
-      const double s_follow_ref = out.follow_pred_s[k] + out.d_ref_follow + g.pull_max;
-      if (traj_s[k] > s_follow_ref) hold_traj(k, s_follow_ref, out.follow_pred[k](kV));
+      const double s_ref = out.follow_pred_s[k] + out.d_ref_follow;
+      const double excess = std::max(0.0, traj_s[k] - (s_ref + g.pull_max));
+      if (excess > 0.0) hold_traj(k, s_ref + g.pull_max, out.follow_pred[k](kV));
+      const double floor = traj_s[k] - std::max(0.0, g.pull_max - excess);
+      if (s_ref < floor) {
+        out.follow_ref[k] = detail::path_state(path, floor, out.follow_ref[k](kV), out.follow_ref[k](kYaw));
+      }
     }
   } else {
     out.d_ref_follow = 0.0;
