@@ -9,8 +9,8 @@
 //    current state, holding its current speed (accel 0) and steering;
 //  * d_ref = lambda1 v_t + lambda2 (v_rear - v_front) + K for each pair, not below K;
 //  * w_{i,j} from the current Euclidean distance, multiplying Q_lead and Q_follow;
-//  * not in the paper: a lead's reference at most pull_max ahead of x_traj, a follower's
-//    never behind the truck, and x_traj at most pull_max past the follow reference.
+//  * not in the paper: a lead's reference at most pull_max ahead of x_traj; x_traj at
+//    most pull_max past the follow reference, which is raised with that hold.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -46,9 +46,9 @@ struct ConvoyGains {
   double dist_floor = 0.1;  // [m], lower bound of dist_{i,j} in w's denominator
   double projection_window = 15.0;  // [m], search window around a known arc length
   // How far a neighbour far from its place may pull the truck along the path [m]. A
-  // lead's reference is never more than this ahead of the truck's own v_t reference, and
-  // x_traj never runs more than this past the follow reference. (A follower's reference
-  // is never behind the truck at all.) Without these, a neighbour far from its place (a
+  // lead's reference is never more than this ahead of the truck's own v_t reference;
+  // x_traj never runs more than this past the follow reference, and the follow reference
+  // is raised with that hold, up to x_traj. Without these, a neighbour far from its place (a
   // follower that stopped while cut off and is heard again 25 m behind) puts a reference
   // far along a curved path, the quadratic cost's optimum lies off the path toward it,
   // and the truck cuts across the curve or turns back; a truck that cannot reverse turns
