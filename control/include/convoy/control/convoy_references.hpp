@@ -154,7 +154,8 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
       const PathProjection pp = path.project(pred[k].template head<2>(), s_hint, k == 0 ? win : chained_win);
       pred_s[k] = pp.valid ? pp.s : s_hint;
       s_hint = pred_s[k];
-      const double s_ref = sign < 0.0 ? std::min(pred_s[k] - d_ref, ego_proj.s + in.target_speed * dt * k + g.pull_max)
+      // traj_s is still the free v_t reference for the lead: its hold comes after.
+      const double s_ref = sign < 0.0 ? std::min(pred_s[k] - d_ref, traj_s[k] + g.pull_max)
                                       : pred_s[k] + d_ref;  // bounded below, after x_traj
       ref[k] = detail::path_state(path, s_ref, pred[k](kV), yaw_ref);
       yaw_ref = ref[k](kYaw);
