@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
   run->add_option("--seed", args.seed, "random seed")->check(runtime::whole_in(0, 1ull << 53));
   run->add_option("--speed", args.speed, "target speed [m/s] (default: the scenario's)")
       ->check(runtime::finite_in(0.0, 12.0, "m/s"));
-  run->add_option("--out", args.out_dir, "write per-truck CSV and SVG pictures here");
+  run->add_option("--out", args.out_dir, "write per-truck CSV and SVG pictures here")->check(runtime::writable_dir());
   run->add_flag("--json", args.json, "print one JSON object");
   run->add_flag("--no-timing", args.no_timing, "leave out wall-clock figures (byte-identical output per seed)");
 
@@ -159,7 +159,8 @@ int main(int argc, char** argv) {
   std::string scen_dir = std::string(CONVOY_CONFIG_DIR) + "/scenarios";
   table->add_option("--scenarios", scen_dir, "folder with the eight scenario files")->check(CLI::ExistingDirectory);
   table->add_flag("--json", args.json, "print a JSON array of the runs");
-  table->add_option("--out", args.out_dir, "write each run's CSV and pictures under DIR/<scenario>-<controller>/");
+  table->add_option("--out", args.out_dir, "write each run's CSV and pictures under DIR/<scenario>-<controller>/")
+      ->check(runtime::writable_dir());
   table->add_option("--seed", args.seed, "random seed")->check(runtime::whole_in(0, 1ull << 53));
   table->add_flag("--no-timing", args.no_timing, "leave out wall-clock figures");
   // Subcommand options may also come before the subcommand.
@@ -196,5 +197,8 @@ int main(int argc, char** argv) {
   } catch (const sim::ScenarioError& e) {
     std::fprintf(stderr, "convoy-sim: %s\n", e.what());
     return 2;
+  } catch (const std::exception& e) {  // outputs that became unwritable during the run (disk full)
+    std::fprintf(stderr, "convoy-sim: %s\n", e.what());
+    return 1;
   }
 }

@@ -29,6 +29,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include "convoy/control/path_spec.hpp"
+#include "convoy/stack/path_problem.hpp"
+
 #include "convoy/runtime/cli_checks.hpp"
 #include <nlohmann/json.hpp>
 
@@ -99,7 +102,19 @@ std::string apply(const std::string& line, comms::LeaderCmd& cmd, bool& quit) {
       }
       w.emplace_back(x, y);
     }
-    if (w.size() < 2 || w.size() > 512) return "waypoints: expected 2 to 512 points";
+    if (w.size() < 2 || w.size() > control::kMaxWaypoints) {
+      return "waypoints: expected 2 to " + std::to_string(control::kMaxWaypoints) + " points";
+    }
+    // The truck builds the same spline and would refuse it: say why here instead.
+    control::PathSpec spec;
+    spec.kind = control::PathSpec::Kind::kWaypoints;
+    for (const auto& [x, y] : w) {
+      if (std::abs(x) >= 1e5 || std::abs(y) >= 1e5) return "waypoints: '" + std::to_string(x) + "," + std::to_string(y) + "' is beyond 1e5 m";
+      (void)spec.waypoints.push({x, y});
+    }
+    if (const std::string problem = stack::path_problem(control::check_path(spec)); !problem.empty()) {
+      return "waypoints: the path " + problem;
+    }
     cmd.kind = 0;
     cmd.steer = 0.0;
     cmd.waypoints = w;

@@ -68,6 +68,30 @@ set_tests_properties(cli.sim_speed_above_speed_max PROPERTIES LABELS cli
 add_test(NAME cli.sim_speed_nan COMMAND sh -c "$<TARGET_FILE:convoy-sim> run ${PROJECT_SOURCE_DIR}/config/scenarios/straight.yaml --speed nan 2>&1; test $? -eq 2 && echo exit-2")
 set_tests_properties(cli.sim_speed_nan PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "--speed: 'nan' is not a finite number in \\[0, 12\\] m/s\n.*exit-2")
+# Outputs are checked before the run, not found unwritable after it (was an uncaught
+# filesystem_error, rc 134).
+add_test(NAME cli.sim_out_unwritable COMMAND sh -c "$<TARGET_FILE:convoy-sim> run ${PROJECT_SOURCE_DIR}/config/scenarios/straight.yaml --out /proc/forbidden 2>&1; test $? -eq 2 && echo exit-2")
+set_tests_properties(cli.sim_out_unwritable PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "--out: cannot create the directory '/proc/forbidden': No such file or directory
+.*exit-2")
+# A path over the path's capacity is refused, naming the limit (it used to lose its start).
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/long_path_scenario.yaml "name: x
+duration_s: 10
+trucks: 3
+target_speed: 4
+path: {type: sine, length: 10000, amplitude: 3, wavelength: 40}
+")
+add_test(NAME cli.sim_path_too_long COMMAND sh -c "$<TARGET_FILE:convoy-sim> run ${CMAKE_CURRENT_BINARY_DIR}/long_path_scenario.yaml 2>&1; test $? -eq 2 && echo exit-2")
+set_tests_properties(cli.sim_path_too_long PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "long_path_scenario.yaml:5: key 'path': the path needs 40001 points at 0.25 m \\(about 10000 m\\), more than a path holds \\(4096 points, 1023.75 m\\)[^\n]*
+exit-2")
+# The station names each bad line and counts it; the truck would refuse those paths too.
+add_test(NAME cli.station_bad_lines COMMAND sh -c "printf 'speed 5 junk\\nwaypoints 0,0 0,0\\nwaypoints 0,0 5000,0 5000,100\\n' | $<TARGET_FILE:convoy-station> --duration 1 --domain 78 --dds-config ${PROJECT_SOURCE_DIR}/config/dds/loopback.xml --json 2>&1")
+set_tests_properties(cli.station_bad_lines PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "speed: expected one number in \\[0, 12\\] m/s
+convoy-station: waypoints: the path waypoints 1 and 2 \\(counted from 1\\) are 0 m apart[^\n]*
+convoy-station: waypoints: the path needs 20401 points[^\n]*
+\\{\"bad_lines\":3,")
 add_test(NAME cli.sim_run_infinity_json COMMAND convoy-sim run ${PROJECT_SOURCE_DIR}/config/scenarios/infinity.yaml --json --no-timing)
 set_tests_properties(cli.sim_run_infinity_json PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "\"scenario\":\"infinity\",\"controller\":\"convoy\",\"trucks\":3,\"seed\":1")

@@ -89,9 +89,10 @@ struct StationInbox {
     }
     if (ok) {
       stack::Mission& next = p.ch.mission.write_slot();
-      control::build_path(spec_, next.path);
+      // Refused whole (too long, too short, waypoints on top of each other), as a
+      // scenario file would be; the truck keeps the mission it has.
+      ok = control::build_path(spec_, next.path).ok() && next.path.usable();
       next.seq = cmd.seq;
-      ok = next.path.usable();
       if (ok) p.ch.mission.publish();
     }
     (ok ? p.faults.missions_received : p.faults.missions_rejected).fetch_add(1, std::memory_order_relaxed);

@@ -38,8 +38,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--profile", o.profile_s, "run this many seconds, then print the timing table and exit")
       ->check(runtime::finite_in(0.0, 86400.0, "s"));
-  app.add_option("--profile-json", o.profile_json, "write the timing figures and run summary as JSON");
-  app.add_option("--log", o.log_file, "write one CSV record per control period");
+  app.add_option("--profile-json", o.profile_json, "write the timing figures and run summary as JSON")
+      ->check(runtime::writable_file());
+  app.add_option("--log", o.log_file, "write one CSV record per control period")->check(runtime::writable_file());
   app.add_flag("--status", o.status, "print a status line every second (stderr)");
   app.add_option("--seed", o.seed, "mock HAL noise seed")->capture_default_str()->check(runtime::whole_in(0, 1ull << 53));
   app.add_option("--inject-stall", o.inject_stall,
@@ -52,10 +53,15 @@ int main(int argc, char** argv) {
   app.add_option("--comms", o.comms, "neighbour link: dds or off")->capture_default_str();
   app.add_option("--inject-bus-off", o.inject_bus_off,
                  "fault injection (mock HAL): T:MS takes the simulated CAN bus off T s after start for MS ms");
-  app.add_option("--can-capture", o.can_capture, "mock HAL: write the simulated CAN bus to FILE as candump -l");
+  app.add_option("--can-capture", o.can_capture, "mock HAL: write the simulated CAN bus to FILE as candump -l")
+      ->check(runtime::writable_file());
   app.add_option("--inject-alloc", o.inject_alloc_s,
                  "fault injection: one heap allocation in the control task T s after start")
       ->check(runtime::finite_in(0.0, 86400.0, "s"));
+  app.add_option("--inject-slow-start", o.inject_slow_start_ms,
+                 "fault injection: start-up takes MS ms longer, after the HAL is configured (a device slow to "
+                 "answer); SIGTERM must still stop it")
+      ->check(runtime::finite_in(0.0, 3.6e6, "ms"));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

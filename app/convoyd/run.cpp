@@ -3,8 +3,10 @@
 #include "convoyd/run.hpp"
 
 #include <sys/resource.h>
+#include <unistd.h>
 #include <systemd/sd-daemon.h>
 
+#include <atomic>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -32,6 +34,53 @@ sigset_t block_signals() {
   pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
   return sigs;
 }
+
+// Start-up stays stoppable: while init runs (files, DDS, the HAL's devices, any of which
+// can be slow or hang in the kernel), a watcher thread takes the blocked signals. A stop
+// asked for then ends the process at once with 128 + the signal's number: nothing has
+// been commanded yet (the backend is activated only after init), and the kernel closes
+// what init opened. Once init is done the watcher hands over; a signal it took in that
+// instant is sent again, to be taken by wait_for_stop.
+class StartupWatch {
+ public:
+  explicit StartupWatch(const sigset_t& sigs) : sigs_(sigs), thread_([this] { watch(); }) {}
+  ~StartupWatch() { hand_over(); }
+  StartupWatch(const StartupWatch&) = delete;
+  StartupWatch& operator=(const StartupWatch&) = delete;
+
+  void hand_over() {
+    int expected = kStarting;
+    if (!phase_.compare_exchange_strong(expected, kHandedOver) && expected == kAborting) {
+      for (;;) pause();  // the watcher is ending the process
+    }
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  static constexpr int kStarting = 0, kHandedOver = 1, kAborting = 2;
+
+  void watch() {
+    pthread_setname_np(pthread_self(), "startup_watch");
+    while (phase_.load(std::memory_order_acquire) == kStarting) {
+      timespec wait{0, 20'000'000};
+      const int s = sigtimedwait(&sigs_, nullptr, &wait);
+      if (s != SIGINT && s != SIGTERM) continue;  // SIGUSR1 (reset) means nothing before the run
+      int expected = kStarting;
+      if (phase_.compare_exchange_strong(expected, kAborting)) {
+        char msg[96];
+        const int n = std::snprintf(msg, sizeof msg, "convoyd: start-up interrupted by %s; nothing was commanded\n",
+                                    s == SIGINT ? "SIGINT" : "SIGTERM");
+        (void)!write(STDERR_FILENO, msg, static_cast<std::size_t>(n));
+        _exit(128 + s);
+      }
+      kill(getpid(), s);  // handed over meanwhile: the main thread's wait takes it
+    }
+  }
+
+  sigset_t sigs_;
+  std::atomic<int> phase_{kStarting};
+  std::thread thread_;
+};
 
 void warn_scheduling(const std::array<runtime::ThreadSetup, kTaskCount>& threads) {
   bool any_rt_refused = false;
@@ -110,8 +159,10 @@ class Threads {
 int run(const Options& o) {
   const sigset_t sigs = block_signals();
   Setup su;
+  StartupWatch watch(sigs);
   try {
     su = init(o);
+    watch.hand_over();
   } catch (const StartupError& e) {
     std::fprintf(stderr, "convoyd: start-up failed: %s\n", e.message.c_str());
     return kExitStartup;

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 
 #include "convoy/hal/factory.hpp"
@@ -199,6 +200,12 @@ Setup init(const Options& o) {
   // on the same domain then joins it instead of failing to make a second one.
   open_link(o, su);
   make_backend(o, su);
+  if (o.inject_slow_start_ms > 0.0) {
+    const auto ns = static_cast<std::int64_t>(o.inject_slow_start_ms * 1e6);
+    timespec ts{static_cast<time_t>(ns / 1'000'000'000), static_cast<long>(ns % 1'000'000'000)};
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
+    }
+  }
   open_log(o.log_file, su);  // last: an earlier start-up error must not truncate an existing log
   return su;
 }

@@ -31,6 +31,7 @@ struct Options {
   double inject_alloc_s = -1.0;  // fault injection: one heap allocation in control at T
   std::string inject_bus_off;    // "T:MS": the simulated CAN bus goes off (mock HAL)
   std::string can_capture;       // mock HAL: write the simulated CAN bus as candump -l
+  double inject_slow_start_ms = 0.0;  // fault injection: init takes this much longer (a slow device)
 };
 
 // A start-up failure, phrased for the operator.

@@ -38,11 +38,81 @@ void append_spline(std::span<const Vec2> p, bool closed, int loops, double spaci
   (void)path.append(closed ? at(0) : at(n - 1));
 }
 
+// The points append_spline makes, without making them.
+std::size_t spline_points(std::span<const Vec2> p, bool closed, int loops, double spacing) {
+  const std::size_t n = p.size();
+  double per_loop = 0.0;
+  const std::size_t segments = closed ? n : n - 1;
+  for (std::size_t i = 0; i < segments; ++i) {
+    per_loop += std::max(1.0, std::ceil((p[(i + 1) % n] - p[i]).norm() / spacing));
+  }
+  const double total = (closed ? loops : 1) * per_loop + 1.0;
+  return total > 1e15 ? static_cast<std::size_t>(1e15) : static_cast<std::size_t>(total);
+}
+
+double spline_chord_length(std::span<const Vec2> p, bool closed, int loops) {
+  double len = 0.0;
+  const std::size_t n = p.size();
+  for (std::size_t i = 0; i + 1 < n; ++i) len += (p[i + 1] - p[i]).norm();
+  if (closed) len = (len + (p[0] - p[n - 1]).norm()) * loops;
+  return len;
+}
+
 }  // namespace
 
-void build_path(const PathSpec& spec, Path& path) {
+PathCheck check_path(const PathSpec& spec) {
+  PathCheck c;
+  const double ds = kPathSpacing;
+  double length = 0.0;
+  switch (spec.kind) {
+    case PathSpec::Kind::kLine:
+    case PathSpec::Kind::kSine:
+      length = spec.length;  // along the heading; a sine is longer, its points are not
+      c.points = static_cast<std::size_t>(std::ceil(std::min(spec.length, 1e15) / ds)) + 1;
+      break;
+    case PathSpec::Kind::kFigureEight: {
+      const double per_circle = std::ceil(2 * std::numbers::pi * spec.radius / ds);
+      length = 4 * std::numbers::pi * spec.radius * spec.loops;
+      c.points = static_cast<std::size_t>(std::min(2.0 * per_circle * spec.loops + 1.0, 1e15));
+      break;
+    }
+    case PathSpec::Kind::kWaypoints: {
+      const auto p = spec.waypoints.view();
+      if (p.size() < 2) {
+        c.problem = PathCheck::Problem::kTooFewWaypoints;
+        c.value = static_cast<double>(p.size());
+        return c;
+      }
+      const std::size_t segments = spec.closed ? p.size() : p.size() - 1;
+      for (std::size_t i = 0; i < segments; ++i) {
+        const double d = (p[(i + 1) % p.size()] - p[i]).norm();
+        if (!(d >= kMinWaypointSpacing)) {
+          c.problem = PathCheck::Problem::kWaypointsTooClose;
+          c.index = i;
+          c.next = (i + 1) % p.size();
+          c.value = d;
+          return c;
+        }
+      }
+      length = spline_chord_length(p, spec.closed, spec.loops);
+      c.points = spline_points(p, spec.closed, spec.loops, ds);
+      break;
+    }
+  }
+  c.value = length;
+  if (!(length >= kMinPathLength)) {
+    c.problem = PathCheck::Problem::kTooShort;
+  } else if (c.points > Path::kCapacity) {
+    c.problem = PathCheck::Problem::kTooLong;
+  }
+  return c;
+}
+
+PathCheck build_path(const PathSpec& spec, Path& path) {
   path.clear();
-  const double ds = 0.25;
+  const PathCheck check = check_path(spec);
+  if (!check.ok()) return check;
+  const double ds = kPathSpacing;
   const Vec2 f(std::cos(spec.heading), std::sin(spec.heading));
   const Vec2 l(-f.y(), f.x());
   switch (spec.kind) {
@@ -80,6 +150,7 @@ void build_path(const PathSpec& spec, Path& path) {
       append_spline(spec.waypoints.view(), spec.closed, spec.loops, ds, path);
       break;
   }
+  return check;
 }
 
 }  // namespace convoy::control

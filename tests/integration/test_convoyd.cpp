@@ -356,51 +356,70 @@ bool signal_blocked(pid_t pid, int sig) {
   return false;
 }
 
-// A stop asked for while convoyd is still starting up (here: DDS up, then held in the
-// last start-up step, opening its log, which is a FIFO nobody reads yet) must not be
-// lost. Started with SIGINT ignored, an unblocked SIGINT would be discarded, and convoyd
-// would run on (here until --profile ends it, so a failure cannot hang the test).
-TEST(Convoyd, ASigintDuringStartUpIsKeptAndStopsItOnceRunning) {
-  const std::string fifo = tmp("startup.fifo"), json = tmp("startup.json");
-  unlink(fifo.c_str());
-  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
+// A stop asked for while convoyd is still starting up ends it at once, before anything is
+// commanded: a slow or hung start (a device that does not answer, here held by
+// --inject-slow-start after the HAL is configured) must not need SIGKILL. Started with
+// SIGINT ignored too, as a shell starts a background job: the signal stays blocked and is
+// taken synchronously, so it is not lost. The simulated CAN bus is recorded: no frame of
+// the driver may be on it.
+void expect_start_up_interrupted(int sig, const char* name, bool sigint_ignored) {
+  const std::string json = tmp(std::string("startup_") + name + ".json"), capture = tmp(std::string("startup_") + name + ".log");
+  unlink(capture.c_str());
   bool blocked_in_start_up = false;
-  std::atomic<bool> done{false};
-  std::thread drain;
   RunOptions opt;
-  opt.sigint_ignored = true;
+  opt.sigint_ignored = sigint_ignored;
+  std::chrono::steady_clock::time_point signalled;
   opt.after_start = [&](pid_t pid) {
     for (int k = 0; k < 500 && !blocked_in_start_up; ++k) {
-      blocked_in_start_up = signal_blocked(pid, SIGINT);
+      blocked_in_start_up = signal_blocked(pid, sig);
       if (!blocked_in_start_up) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
-    kill(pid, SIGINT);
-    // Now let start-up finish: open the FIFO's read end (non-blocking, so a convoyd that
-    // failed before its log cannot hang us) and drain the log until convoyd is gone.
-    drain = std::thread([&] {
-      const int fd = open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
-      char buf[1 << 16];
-      while (fd >= 0) {
-        if (read(fd, buf, sizeof buf) <= 0) {
-          if (done.load()) break;
-          std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        }
-      }
-      if (fd >= 0) close(fd);
-    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // well into the slow step
+    signalled = std::chrono::steady_clock::now();
+    kill(pid, sig);
   };
-  const Result r = run_convoyd({"--hal", "mock", "--profile", "10", "--profile-json", json, "--log", fifo,
-                                "--dds-config", kConfigDir + "/dds/loopback.xml", "--domain", "65"},
+  const Result r = run_convoyd({"--hal", "mock", "--profile", "30", "--profile-json", json, "--inject-slow-start", "60000",
+                                "--can-capture", capture, "--dds-config", kConfigDir + "/dds/loopback.xml", "--domain",
+                                sig == SIGINT ? "65" : "66"},
                                opt);
-  done.store(true);
-  if (drain.joinable()) drain.join();
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
+  EXPECT_TRUE(blocked_in_start_up) << name << " was not blocked while convoyd was starting up";
+  EXPECT_EQ(r.exit_code, 128 + sig) << r.err;
+  EXPECT_NE(r.err.find(std::string("start-up interrupted by ") + name + "; nothing was commanded"), std::string::npos)
+      << r.err;
+  EXPECT_LT(took_s, 20.0) << "the slow start ran on after the signal";  // generous: only "not the whole 60 s"
+  EXPECT_NE(access(capture.c_str(), F_OK), -1) << "the HAL was not configured before the signal";
+  EXPECT_EQ(slurp(capture), "") << "something reached the CAN bus";
+  EXPECT_EQ(access(json.c_str(), F_OK), -1) << "an interrupted start wrote a run report";
+  unlink(capture.c_str());
+}
+
+TEST(Convoyd, SigtermDuringAHungStartUpEndsItHavingCommandedNothing) {
+  expect_start_up_interrupted(SIGTERM, "SIGTERM", false);
+}
+TEST(Convoyd, SigintDuringStartUpIsNotLostWhenStartedWithSigintIgnored) {
+  expect_start_up_interrupted(SIGINT, "SIGINT", true);
+}
+
+// Outputs are checked when convoyd starts, not found unwritable after the whole run.
+TEST(Convoyd, UnwritableOutputsAreRefusedAtStart) {
+  Result r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "30", "--profile-json", "/nonexistent/x.json"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--profile-json: cannot write '/nonexistent/x.json': No such file or directory"), std::string::npos)
+      << r.err;
+  r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "30", "--log", "/tmp"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--log: '/tmp' is a directory"), std::string::npos) << r.err;
+  const std::string fifo = tmp("nobody_reads.fifo");
   unlink(fifo.c_str());
-  EXPECT_TRUE(blocked_in_start_up) << "SIGINT was not blocked while convoyd was starting up";
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("stopped by SIGINT"), std::string::npos) << r.out;
-  const auto j = read_json(json);
-  EXPECT_EQ(j["stop_signal"], "SIGINT");
-  EXPECT_EQ(j["vehicle"]["last_command_speed"].get<double>(), 0.0);
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
+  r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "30", "--log", fifo});
+  unlink(fifo.c_str());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--log: '" + fifo + "' is a FIFO that no process reads"), std::string::npos) << r.err;
+  r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "30", "--can-capture", "/proc/nope/bus.log"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--can-capture: cannot write '/proc/nope/bus.log'"), std::string::npos) << r.err;
 }
 
 // The counter must catch an allocation made on the real-time path, end to end.

@@ -2,10 +2,12 @@
 #include <cmath>
 #include <memory>
 #include <numbers>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "convoy/control/path.hpp"
+#include "convoy/control/path_spec.hpp"
 
 using namespace convoy::control;
 
@@ -108,4 +110,42 @@ TEST(Path, RejectsBadPointsAndKeepsArcLengthWhenFull) {
   EXPECT_DOUBLE_EQ(p.s_end(), static_cast<double>(Path::kCapacity));
   // A place keeps its arc length after the oldest points are gone.
   EXPECT_NEAR(p.project({3000.5, 0.0}).s, 3000.5, 1e-9);
+}
+
+// check_path counts the points build_path will make without making them, so a path that
+// does not fit is refused before anything is built; one that fits is built whole.
+TEST(PathSpec, CheckCountsThePointsTheBuildMakesAndAPathTooLongIsNotBuilt) {
+  using convoy::control::PathSpec;
+  std::vector<PathSpec> specs(5);
+  specs[0].kind = PathSpec::Kind::kLine;
+  specs[0].length = 321.3;
+  specs[1].kind = PathSpec::Kind::kSine;
+  specs[1].length = 700;
+  specs[1].amplitude = 4;
+  specs[2].kind = PathSpec::Kind::kFigureEight;
+  specs[2].radius = 15;
+  specs[2].loops = 3;
+  for (int k = 3; k < 5; ++k) {
+    specs[k].kind = PathSpec::Kind::kWaypoints;
+    specs[k].closed = k == 4;
+    specs[k].loops = 2;
+    for (const auto& p : {convoy::control::Vec2(0, 0), {40, 3}, {55, 30}, {20.5, 41}, {-3, 12}}) {
+      ASSERT_TRUE(specs[k].waypoints.push(p));
+    }
+  }
+  auto path = std::make_unique<convoy::control::Path>();
+  for (const auto& s : specs) {
+    const auto check = convoy::control::build_path(s, *path);
+    ASSERT_TRUE(check.ok()) << static_cast<int>(s.kind);
+    EXPECT_EQ(check.points, path->size()) << static_cast<int>(s.kind);
+  }
+  PathSpec too_long = specs[2];
+  too_long.loops = 5;  // 5 x 2 x 377 points + 1: still fits
+  EXPECT_TRUE(convoy::control::build_path(too_long, *path).ok());
+  EXPECT_EQ(path->size(), 3771u);
+  too_long.loops = 6;  // 4525 points
+  const auto check = convoy::control::build_path(too_long, *path);
+  EXPECT_EQ(check.problem, convoy::control::PathCheck::Problem::kTooLong);
+  EXPECT_EQ(check.points, 4525u);
+  EXPECT_EQ(path->size(), 0u) << "a refused path must not be half built";
 }

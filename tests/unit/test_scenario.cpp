@@ -141,3 +141,43 @@ TEST(Scenario, MoreWaypointsThanThePathHoldsAreRefused) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string with_path(const std::string& path) {
+  return "name: t\nduration_s: 10\ntrucks: 3\ntarget_speed: 4.0\npath: " + path + "\n";
+}
+
+// A path is kept whole or refused: one over the path's capacity used to lose its start in
+// silence (the trucks began up to 2.7 km from the course), naming the limit.
+TEST(Scenario, APathLongerThanThePathHoldsIsRefusedNamingTheLimit) {
+  for (const char* p : {"{type: sine, length: 10000, amplitude: 3, wavelength: 40}", "{type: line, length: 1100}",
+                        "{type: figure_eight, radius: 20, loops: 5}",
+                        "{type: waypoints, closed: true, loops: 50, points: [[0, 0], [90000, 0], [90000, 5000]]}"}) {
+    const std::string e = error_of(with_path(p));
+    EXPECT_NE(e.find("my.yaml:5: key 'path': the path needs "), std::string::npos) << p << ": " << e;
+    EXPECT_NE(e.find("more than a path holds (4096 points, 1023.75 m): make it shorter or use fewer loops"),
+              std::string::npos)
+        << e;
+  }
+  // Just inside: 1000 m of line is 4001 points.
+  const auto sc = parse_scenario(with_path("{type: line, length: 1000}"), "my.yaml");
+  auto path = std::make_unique<convoy::control::Path>();
+  EXPECT_TRUE(convoy::control::build_path(sc.path, *path).ok());
+  EXPECT_NEAR(path->length(), 1000.0, 1e-9);
+}
+
+TEST(Scenario, DegenerateWaypointsAreRefusedNamingThePoints) {
+  std::string e = error_of(with_path("{type: waypoints, points: [[0, 0], [0, 0]]}"));
+  EXPECT_NE(e.find("my.yaml:5: key 'path': the path waypoints 1 and 2 (counted from 1) are 0 m apart; consecutive "
+                   "waypoints must be at least 0.1 m apart"),
+            std::string::npos)
+      << e;
+  // A closed path's last point on its first: the join is a zero-length segment.
+  e = error_of(with_path("{type: waypoints, closed: true, points: [[0, 0], [10, 0], [10, 10], [0, 0]]}"));
+  EXPECT_NE(e.find("waypoints 4 and 1 (counted from 1) are 0 m apart"), std::string::npos) << e;
+  e = error_of(with_path("{type: waypoints, points: [[0, 0], [0.5, 0]]}"));
+  EXPECT_NE(e.find("the path is 0.5 m long; at least 1 m"), std::string::npos) << e;
+}
+
+}  // namespace

@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "convoy/config/yaml_reader.hpp"
+#include "convoy/stack/path_problem.hpp"
 
 namespace convoy::sim {
 namespace {
@@ -62,6 +63,10 @@ PathSpec parse_path(const MapView& r) {
       p.origin = {r.doc().number(n[0], r.key("origin") + "[0]", kCoordinate),
                   r.doc().number(n[1], r.key("origin") + "[1]", kCoordinate)};
     }
+  }
+  // Whole or not at all: a path that does not fit would lose its beginning in silence.
+  if (const std::string problem = stack::path_problem(control::check_path(p)); !problem.empty()) {
+    r.fail(r.get(p.kind == PathSpec::Kind::kWaypoints ? "points" : "type"), "key 'path': the path " + problem);
   }
   return p;
 }

@@ -46,7 +46,35 @@ struct PathSpec {
   Vec2 origin{0, 0}; // line, sine, figure eight: start point
 };
 
-// Fills `path` with the path `spec` describes, 0.25 m between points.
-void build_path(const PathSpec& spec, Path& path);
+// Points of a built path are this far apart [m].
+inline constexpr double kPathSpacing = 0.25;
+// Consecutive waypoints closer than this are refused: the spline would turn on the spot [m].
+inline constexpr double kMinWaypointSpacing = 0.1;
+// A path shorter than this is refused (a truck is 0.57 m long) [m].
+inline constexpr double kMinPathLength = 1.0;
+
+// Whether a spec describes a path a truck can drive, checked before anything is built
+// (cheap: no sampling). A path is built whole or not at all: it must fit Path::kCapacity
+// points at kPathSpacing (about 1 km), since a path that does not fit would silently lose
+// its beginning (Path::append drops the oldest points when full).
+struct PathCheck {
+  enum class Problem {
+    kNone,
+    kTooFewWaypoints,   // fewer than 2
+    kWaypointsTooClose, // waypoints `index` and `next` (0-based) are `value` m apart
+    kTooShort,          // `value` m long in all
+    kTooLong,           // it needs `points` points (`value` m) > Path::kCapacity
+  };
+  Problem problem = Problem::kNone;
+  std::size_t index = 0, next = 0;
+  double value = 0.0;
+  std::size_t points = 0;  // the points the path needs (saturates at a large number)
+  [[nodiscard]] bool ok() const { return problem == Problem::kNone; }
+};
+[[nodiscard]] PathCheck check_path(const PathSpec& spec);
+
+// Fills `path` with the path `spec` describes, kPathSpacing between points. When
+// check_path finds a problem, `path` is left empty and the check says why.
+PathCheck build_path(const PathSpec& spec, Path& path);
 
 }  // namespace convoy::control
