@@ -149,6 +149,22 @@ TEST(VescCli, MissingFileIsBadInput) {
   EXPECT_NE(r.err.find("cannot open /nonexistent/vesc.log"), std::string::npos) << r.err;
 }
 
+// A stream without newlines (/dev/zero, a binary file) must not grow one line without
+// end: a line over 1024 characters is malformed and skipped, and the next one is read.
+TEST(VescCli, OverlongLineIsMalformedAndTheNextLineIsRead) {
+  const Outcome r = run("decode -", std::string(200000, '\0') + "\n(1.000000) can0 00000305#00002EE0\n");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("<stdin>:1: malformed candump line (longer than 1024 characters)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("2 lines: 1 frames, 1 malformed, 0 blank"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.out).size(), 1U);
+}
+
+TEST(VescCli, ADirectoryIsBadInput) {
+  const Outcome r = run("decode /tmp");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/tmp is a directory, not a candump log"), std::string::npos) << r.err;
+}
+
 TEST(VescCli, EncodeSetRpm) {
   const Outcome r = run("encode SET_RPM 5 12000");
   EXPECT_EQ(r.exit_code, 0) << r.err;
