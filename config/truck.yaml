@@ -33,6 +33,7 @@ vesc:
   servo_min: 0.1           # [-] lowest servo position the linkage allows, allowed [0, 1], below servo_max
   servo_max: 0.9           # [-] highest servo position the linkage allows, allowed [0, 1]
   status_timeout_ms: 100.0 # [ms] no STATUS frame from the VESC this long is a lost link (SAFE_STOP until it is back and reset), allowed [5, 1000]
+  command_timeout_ms: 100.0  # [ms] the VESC's own command timeout, the app setting Timeout in VESC Tool (APPCONF_TIMEOUT_MSEC; the firmware ships 1000): no command this long and the VESC brakes with its Timeout Brake Current (set that too: at 0 A it only releases the motor). The mock's simulated VESC and convoy-launch's checker stop a silent truck this way, allowed [20, 10000]
 
 # Where the real truck's devices are (the mock backend simulates them and uses only imu_baud).
 devices:

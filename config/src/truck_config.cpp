@@ -58,8 +58,12 @@ const BasicParamSpec<R> kTruckSchema[] = {
     {"vesc.servo_max", 1, false, 0.0, 1.0, "-", "highest servo position the linkage allows",
      [](R& p, const double* v) { p.vesc.servo_max = v[0]; }},
     {"vesc.status_timeout_ms", 1, false, 5.0, 1000.0, "ms",
-     "no STATUS frame from the VESC this long is a lost link (the VESC's own command timeout is longer)",
+     "no STATUS frame from the VESC this long is a lost link",
      [](R& p, const double* v) { p.vesc.status_timeout_ms = v[0]; }},
+    {"vesc.command_timeout_ms", 1, false, 20.0, 10000.0, "ms",
+     "the VESC's own command timeout (VESC Tool: App Settings, Timeout; APPCONF_TIMEOUT_MSEC): no command this "
+     "long and it brakes the motor. The mock's simulated VESC and convoy-launch's checker use it",
+     [](R& p, const double* v) { p.vesc.command_timeout_ms = v[0]; }},
 
     {"devices.imu_baud", 1, true, 9600, 921600, "baud", "the IMU's serial line rate",
      [](R& p, const double* v) { p.devices.imu_baud = static_cast<int>(v[0]); }},

@@ -3,10 +3,17 @@
 // stepped by hand (step_world), without its thread.
 #include <gtest/gtest.h>
 
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
 #include <cmath>
 
 #include "convoy/hal/factory.hpp"
 #include "convoy/hal/mock/mock_backend.hpp"
+#include "convoy/hal/mock/sim_vesc.hpp"
+#include "convoy/hal/socketcan/can_bus.hpp"
+#include "convoy/hal/socketcan/vesc_codec.hpp"
 
 namespace {
 
@@ -123,6 +130,93 @@ TEST(MockBackend, TheWorldThreadStepsInRealTimeAndStops) {
   EXPECT_EQ(b.odometry().read(again), HalStatus::kNoData);  // and stopped
 }
 
+std::int64_t monotonic_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// The VESC's own command timeout (vesc.command_timeout_ms): the last setpoint holds that
+// long after the last command, then the motor brakes the truck to a stand at the
+// vehicle's deceleration limit. Servo commands alone do not keep it going.
+TEST(MockBackend, TheVescsOwnTimeoutBrakesASilentTruckAfterTheConfiguredTime) {
+  hal::BackendConfig c = config();
+  c.simulated->start = {0.0, 0.0, 0.0, 4.0, 0.0};
+  c.vesc.command_timeout_ms = 300.0;
+  hal::mock::MockBackend b;
+  ASSERT_EQ(b.configure(c), ReturnType::kOk);
+  for (int k = 0; k < 200; ++k) {  // 1 s at 4 m/s
+    ASSERT_EQ(b.motor().command_speed(4.0), HalStatus::kOk);
+    b.step_world();
+  }
+  hal::GroundTruth at_last{}, g{};
+  ASSERT_TRUE(b.truth(at_last));
+  EXPECT_NEAR(at_last.v, 4.0, 0.05);
+  double braking_from = -1.0, standing_from = -1.0;
+  for (int k = 1; k <= 400; ++k) {  // 2 s of silence on the motor, the servo still commanded
+    ASSERT_EQ(b.steering().command_angle(0.0), HalStatus::kOk);
+    b.step_world();
+    ASSERT_TRUE(b.truth(g));
+    if (braking_from < 0.0 && g.v < 3.9) braking_from = g.t - at_last.t;
+    if (standing_from < 0.0 && g.v < 0.01) standing_from = g.t - at_last.t;
+  }
+  EXPECT_GT(braking_from, 0.3);   // the timeout...
+  EXPECT_LT(braking_from, 0.33);  // ...and at once at the decel limit (6 m/s^2: 0.1 m/s in 17 ms)
+  EXPECT_GT(standing_from, 0.3 + 4.0 / 6.0);
+  // The speed loop's last bit is exponential (0.15 s): from 0.9 m/s to 0.01 m/s takes 0.67 s.
+  EXPECT_LT(standing_from, 0.3 + 3.1 / 6.0 + 0.8);
+  // 1.2 m coasting, then 4^2 / (2 x 6) = 1.33 m of braking: what convoy-launch's checker assumes.
+  EXPECT_NEAR(std::hypot(g.px - at_last.px, g.py - at_last.py), 1.2 + 16.0 / 12.0, 0.15);
+}
+
+// A frame is taken by the physics step it arrived in: a world catching up on a backlog
+// (its process was stopped) must not apply a command sent after the resume to the past.
+TEST(SimVesc, AFrameWaitsForTheStepItArrivedIn) {
+  int fds[2];
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK | SOCK_CLOEXEC, 0, fds), 0);
+  const config::VescParams p;
+  hal::mock::SimVesc vesc(fds[1], p, 0.45, "");
+  hal::socketcan::CanBus driver(fds[0]);
+  const hal::vesc::Drivetrain d{p.gear_ratio, p.wheel_radius_m, p.motor_pole_pairs};
+  const auto rpm = hal::vesc::set_rpm(static_cast<std::uint8_t>(p.id), hal::vesc::erpm_from_speed(d, 3.0));
+  ASSERT_TRUE(rpm.has_value());
+  const std::int64_t before_send = monotonic_now();
+  ASSERT_EQ(driver.send(*rpm), HalStatus::kOk);
+  // The step being simulated ended before the frame was sent: it waits...
+  EXPECT_DOUBLE_EQ(vesc.step(0.0, 0.0, 0.005, before_send - 1'000'000'000).speed, 0.0);
+  EXPECT_DOUBLE_EQ(vesc.step(0.005, 0.0, 0.005, before_send - 1'000).speed, 0.0);
+  EXPECT_EQ(vesc.commands(), 0u);
+  // ...for the step it arrived in.
+  EXPECT_NEAR(vesc.step(0.010, 0.0, 0.005, monotonic_now()).speed, 3.0, 1e-3);  // ERPM is whole
+  EXPECT_EQ(vesc.commands(), 1u);
+  close(fds[0]);
+  close(fds[1]);
+}
+
+// A process stopped for 3 s (SIGSTOP), or a host that busy: the world thread simulates
+// every step it missed, so the world's clock stays the mission clock (it used to catch
+// up one second and skip the rest), and a command sent now acts now, not in the past
+// it is catching up on. Here the world starts 3 s late and the command is sent at once.
+TEST(MockBackend, AfterAStallTheWorldSimulatesEveryMissedStepWithTheCommandsOfItsTime) {
+  hal::mock::MockBackend b;
+  ASSERT_EQ(b.configure(config()), ReturnType::kOk);
+  const std::int64_t epoch = monotonic_now() - 3'000'000'000;  // 3 s late
+  ASSERT_EQ(b.motor().command_speed(4.0), HalStatus::kOk);  // arrives at world time 3 s
+  ASSERT_EQ(b.activate(epoch), ReturnType::kOk);
+  timespec wait{0, 300'000'000};
+  nanosleep(&wait, nullptr);
+  EXPECT_EQ(b.deactivate(), ReturnType::kOk);
+  hal::Odometry o;
+  ASSERT_EQ(b.odometry().read(o), HalStatus::kOk);
+  EXPECT_GT(o.t, 3.0);
+  EXPECT_LT(o.t, 4.0);
+  hal::GroundTruth g;
+  ASSERT_TRUE(b.truth(g));
+  // Standing until 3 s, then at most (t - 3) s at 4 m/s^2; taken at world time 0, the
+  // command would have driven it more than 10 m.
+  EXPECT_LT(g.px - 1.0, 0.5 * 4.0 * (o.t - 3.0) * (o.t - 3.0) + 0.05);
+}
+
 TEST(Factory, KnowsTheMockAndTheVescBackends) {
   ASSERT_EQ(hal::backend_names().size(), 2u);
   EXPECT_EQ(hal::backend_names()[0], "mock");
@@ -136,3 +230,4 @@ TEST(Factory, KnowsTheMockAndTheVescBackends) {
 }
 
 }  // namespace
+

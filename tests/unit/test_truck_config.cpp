@@ -69,6 +69,22 @@ TEST(TruckConfig, ServoLimitsOutOfOrderAreRefused) {
             std::string::npos);
 }
 
+// The VESC's own command timeout, as set in VESC Tool: 0 (the firmware's "never") and
+// anything beyond 10 s are refused; the firmware's default of 1 s is allowed.
+TEST(TruckConfig, CommandTimeoutIsRequiredAndBounded) {
+  std::string e = error_of(replaced(shipped(), "command_timeout_ms: 100.0", "command_timeout_ms: 0"));
+  EXPECT_NE(e.find("edited.yaml:36: key 'vesc.command_timeout_ms' = 0 is out of range; allowed [20, 10000] ms"),
+            std::string::npos)
+      << e;
+  e = error_of(replaced(shipped(), "command_timeout_ms: 100.0", "command_timeout_ms: .nan"));
+  EXPECT_NE(e.find("vesc.command_timeout_ms"), std::string::npos) << e;
+  e = error_of(replaced(shipped(), "  command_timeout_ms: 100.0", "  # gone"));
+  EXPECT_NE(e.find("missing key 'vesc.command_timeout_ms'"), std::string::npos) << e;
+  const auto c = parse_truck_config(replaced(shipped(), "command_timeout_ms: 100.0", "command_timeout_ms: 1000"),
+                                    kDir + "/edited.yaml");
+  EXPECT_DOUBLE_EQ(c.vesc.command_timeout_ms, 1000.0);
+}
+
 TEST(TruckConfig, OutOfRangeValueNamesLineKeyAndRange) {
   const std::string e = error_of(replaced(shipped(), "stall_missed_deadlines: 3", "stall_missed_deadlines: 0"));
   EXPECT_NE(e.find("edited.yaml:13: key 'runtime.stall_missed_deadlines' = 0 is out of range; allowed whole "

@@ -108,23 +108,26 @@ void MockBackend::run_world() {
   pthread_setname_np(pthread_self(), "sim_world");
   const double dt = world_->params().dt;
   const auto dt_ns = static_cast<std::int64_t>(std::llround(dt * 1e9));
-  std::int64_t k = 1;
+  std::int64_t k = 1;  // the next step, which ends at epoch + k dt
   while (running_.load(std::memory_order_acquire)) {
     const std::int64_t wake = epoch_ns_ + k * dt_ns - 500'000;
     timespec ts{static_cast<time_t>(wake / 1'000'000'000), static_cast<long>(wake % 1'000'000'000)};
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     }
-    // Late (the host was busy): catch up, at most a second of physics per wake-up, so a
-    // stopped process does not spin on an hour of backlog.
+    // Late (the process was stopped, or the host busy): the truck drove on meanwhile, so
+    // every missed step is simulated, with the commands the VESC had by then (its own
+    // timeout brakes it). A second of physics per pass keeps deactivate() responsive;
+    // the next pass starts at once. The world's clock stays the mission clock.
     const std::int64_t due = (monotonic_ns() + 500'000 - epoch_ns_) / dt_ns;
-    for (int n = 0; k <= due && n < 200; ++k, ++n) step_world();
-    if (k <= due) k = due + 1;
+    for (int n = 0; k <= due && n < 200 && running_.load(std::memory_order_relaxed); ++k, ++n) {
+      step_world_until(epoch_ns_ + k * dt_ns);
+    }
   }
 }
 
-void MockBackend::step_world() {
+void MockBackend::step_world_until(std::int64_t arrived_by_ns) {
   const double dt = world_->params().dt;
-  const SimVescSetpoint set = vesc_->step(world_->time(), world_->truth(0).v, dt);
+  const SimVescSetpoint set = vesc_->step(world_->time(), world_->truth(0).v, dt, arrived_by_ns);
   world_->command(0, {set.speed, set.steer});
   world_->advance(dt);
   ++step_;

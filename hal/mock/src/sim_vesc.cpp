@@ -12,7 +12,6 @@ namespace convoy::hal::mock {
 
 namespace {
 constexpr double kStatusPeriodS = 0.02;   // the VESC's default CAN status rate, 50 Hz
-constexpr double kCommandTimeoutS = 1.0;  // APPCONF_TIMEOUT_MSEC's default
 constexpr double kInputVoltage = 11.1;    // [V] a 3S LiPo
 
 void put_i32(can_frame& f, int at, std::int32_t v) {
@@ -34,7 +33,7 @@ can_frame status_frame(vesc::Packet p, std::uint8_t id) {
 
 SimVesc::SimVesc(int fd, const config::VescParams& p, double steer_max, const std::string& capture_file)
     : bus_(fd), id_(static_cast<std::uint8_t>(p.id)), drive_{p.gear_ratio, p.wheel_radius_m, p.motor_pole_pairs},
-      p_(p), steer_max_(steer_max) {
+      p_(p), steer_max_(steer_max), command_timeout_s_(p.command_timeout_ms * 1e-3) {
   if (!capture_file.empty()) {
     capture_.reset(std::fopen(capture_file.c_str(), "w"));
     capture_failed_ = !capture_;
@@ -47,17 +46,22 @@ SimVesc::SimVesc(int fd, const config::VescParams& p, double steer_max, const st
   }
 }
 
-SimVescSetpoint SimVesc::step(double t, double wheel_speed, double dt) {
+SimVescSetpoint SimVesc::step(double t, double wheel_speed, double dt, std::int64_t arrived_by_ns) {
   distance_m_ += wheel_speed * dt;
   bus_fault(t);
-  can_frame f{};
-  std::int64_t t_ns = 0;
   // While the bus is off nothing crosses it; frames the driver sent wait in the socket
   // and are lost, as a real controller's TX queue is flushed at bus-off.
-  while (bus_.receive(f, t_ns) == HalStatus::kOk) {
-    if (bus_state_ != Bus::kOff) take(f, t);
+  for (;;) {
+    if (!holding_) {
+      if (bus_.receive(held_, held_at_ns_) != HalStatus::kOk) break;
+      holding_ = true;
+    }
+    if (held_at_ns_ > arrived_by_ns) break;  // not sent yet at this step's time: later
+    holding_ = false;
+    if (bus_state_ != Bus::kOff) take(held_, t);
   }
-  if (last_command_t_ >= 0.0 && t - last_command_t_ > kCommandTimeoutS) set_.speed = 0.0;  // the VESC's own timeout
+  // The VESC's own timeout: no command for that long and it brakes to a stand.
+  if (last_command_t_ >= 0.0 && t - last_command_t_ > command_timeout_s_) set_.speed = 0.0;
   if (bus_state_ != Bus::kOff && t + 1e-9 >= next_status_t_) {
     next_status_t_ = t + kStatusPeriodS;
     send_status(t, wheel_speed);

@@ -38,6 +38,10 @@ struct VescParams {
   double servo_min = 0.1;      // the linkage's limits [0, 1]
   double servo_max = 0.9;
   double status_timeout_ms = 100.0;  // no STATUS this long: the link is lost
+  // The VESC's own timeout (APPCONF_TIMEOUT_MSEC, set in VESC Tool; the firmware's
+  // default is 1000): no command this long and it brakes the motor (with the timeout
+  // brake current set). The simulated VESC and convoy-launch's checker run on it.
+  double command_timeout_ms = 100.0;
   bool operator==(const VescParams&) const = default;
 };
 

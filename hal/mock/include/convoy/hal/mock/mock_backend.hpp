@@ -11,9 +11,13 @@
 // output) comes from the world through a seqlock.
 //
 // The world thread wakes half a millisecond before each physics step's end time and
-// advances to it, so hal_io, released on the step boundary, reads a sample of now.
+// advances to it, so hal_io, released on the step boundary, reads a sample of now. When
+// it wakes late (the process was stopped, or the host busy) it simulates every step it
+// missed, as the truck would have driven them: with the commands the VESC had heard by
+// then, never with ones sent after (see SimVesc::step).
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <random>
 #include <thread>
@@ -49,8 +53,8 @@ class MockBackend final : public Backend {
 
   // One physics step as the world thread takes it: the simulated VESC takes the frames
   // that came and answers, the world advances, the readings are published. Public so
-  // tests can step the world by hand, without a thread.
-  void step_world();
+  // tests can step the world by hand, without a thread; every frame waiting is taken.
+  void step_world() { step_world_until(std::numeric_limits<std::int64_t>::max()); }
   // The driver side of the bus, for tests and the report.
   [[nodiscard]] const socketcan::VescLink* link() const { return link_.get(); }
 
@@ -79,6 +83,8 @@ class MockBackend final : public Backend {
   };
 
   void run_world();
+  // One step; frames that arrived after `arrived_by_ns` (CLOCK_MONOTONIC) wait.
+  void step_world_until(std::int64_t arrived_by_ns);
   void close_bus();
 
   BackendConfig config_;

@@ -2,12 +2,14 @@
 // A simulated VESC on the far end of the mock backend's CAN socketpair: it decodes the
 // frames the real driver (socketcan::VescLink) sends, turns them into the simulated
 // truck's speed and steering setpoints, and answers with STATUS and STATUS_5 frames at
-// the VESC's usual 50 Hz. Like the firmware, it drops the motor when no command came for
-// its timeout (APPCONF_TIMEOUT_MSEC, 1 s). It can also play the kernel's part of a bus-off
+// the VESC's usual 50 Hz. Like the firmware, it brakes the motor to a stand when no
+// command came for its timeout (vesc.command_timeout_ms, the firmware's
+// APPCONF_TIMEOUT_MSEC, with a timeout brake current set). It can also play the kernel's part of a bus-off
 // (an error frame, silence, then CAN_ERR_RESTARTED) and record the bus as `candump -l`.
 // Runs on the mock's world thread; not real-time (the capture writes a file).
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -30,7 +32,11 @@ class SimVesc {
 
   // One physics step at world time t [s] with the truck's true wheel speed: take the
   // frames that came, answer at the status rate. Returns the setpoint now in force.
-  SimVescSetpoint step(double t, double wheel_speed, double dt);
+  // `arrived_by_ns`: the step's end on CLOCK_MONOTONIC. A frame that arrived later waits
+  // for the step it arrived in, so a world catching up on a backlog (its process was
+  // stopped) does not apply today's commands to the past. Default: every frame waiting.
+  SimVescSetpoint step(double t, double wheel_speed, double dt,
+                       std::int64_t arrived_by_ns = std::numeric_limits<std::int64_t>::max());
 
   // Fault injection: from `at` for `duration` seconds the bus is off.
   void inject_bus_off(double at, double duration) {
@@ -54,7 +60,11 @@ class SimVesc {
   vesc::Drivetrain drive_;
   config::VescParams p_;
   double steer_max_;
+  double command_timeout_s_;
   SimVescSetpoint set_;
+  can_frame held_{};  // the first frame that arrived after the step being simulated
+  std::int64_t held_at_ns_ = 0;
+  bool holding_ = false;
   double last_command_t_ = -1.0;
   double next_status_t_ = 0.0;
   double distance_m_ = 0.0;
