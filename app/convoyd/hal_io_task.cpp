@@ -84,6 +84,10 @@ void hal_io_task(Process& p) {
     } else if (ch.guard_trip.load(std::memory_order_acquire) != 0 || (commanded && !fresh)) {
       if (!stop.active()) stop.start(ego.speed_measured, ego.steer_measured, su.cfg.runtime.stop_decel);
       out = stop.next(dt);
+      // Never more than the truck has now: after a stall (the process stopped) the stop
+      // starts from the speed read before it, while the VESC's own timeout has braked the
+      // truck meanwhile, and the ramp would drive a standing truck off again.
+      out.speed = std::min(out.speed, std::max(0.0, ego.speed_measured));
     } else if (fresh) {
       stop.clear();
       out = c.cmd;

@@ -9,8 +9,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cerrno>
 #include <cstdlib>
@@ -288,6 +290,64 @@ TEST(Convoyd, InjectedBusOffStopsTheTruckAndTheDriverRecovers) {
   if (j["rt_allocations_after_init"].is_number()) {
     EXPECT_EQ(j["rt_allocations_after_init"].get<int>(), 0);
   }
+}
+
+// convoyd stopped whole (SIGSTOP: a stalled computer) at 6 m/s for 2 s, then continued.
+// Meanwhile its VESC holds the last setpoint for its command timeout (100 ms) and brakes
+// to a stand, and the mock's world drives exactly that once it catches up. After the
+// SIGCONT the stall guard latches SAFE_STOP, and the controlled stop must not drive the
+// standing truck off again: it used to ramp down from the 6 m/s read before the stall
+// and took the truck back up to 3-4 m/s.
+TEST(Convoyd, AStalledTruckStandsAfterItsVescTimeoutAndStaysStandingOnResume) {
+  const std::string csv = tmp("stalled.csv"), json = tmp("stalled.json");
+  const Result r = run_convoyd({"--hal", "mock", "--profile", "9", "--comms", "off", "--log", csv, "--profile-json", json},
+                               {.signal_after_s = 0.0, .sig = SIGTERM, .wrapper = {}, .no_rtprio = false,
+                                .sigint_ignored = false, .after_start = [](pid_t pid) {
+                                  std::this_thread::sleep_for(std::chrono::seconds(5));
+                                  kill(pid, SIGSTOP);
+                                  std::this_thread::sleep_for(std::chrono::seconds(2));
+                                  kill(pid, SIGCONT);
+                                }});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The log: t,mode,reason,...,px,py,yaw,v (columns 0, 1, 6, 7, 9); no row while stopped.
+  struct Row {
+    double t, px, py, v;
+    std::string mode;
+  };
+  std::vector<Row> rows;
+  std::istringstream in(slurp(csv));
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f.size() < 10) continue;
+    rows.push_back({std::atof(f[0].c_str()), std::atof(f[6].c_str()), std::atof(f[7].c_str()), std::atof(f[9].c_str()), f[1]});
+  }
+  std::size_t resume = 0;
+  for (std::size_t k = 1; k < rows.size(); ++k) {
+    if (rows[k].t - rows[k - 1].t > 1.0) resume = k;
+  }
+  ASSERT_GT(resume, 0u) << "no stall in the log";
+  const Row& before = rows[resume - 1];
+  EXPECT_GT(before.v, 5.0);  // at speed when stopped
+  // The first row after the resume still holds the last reading from before; from the
+  // next one on the world has caught up: standing where the VESC's timeout braked it.
+  ASSERT_GT(rows.size(), resume + 10);
+  const Row& caught_up = rows[resume + 5];
+  EXPECT_LT(caught_up.v, 0.5);
+  const double coasted = before.v * 0.1 + before.v * before.v / (2.0 * 6.0);  // 100 ms, then 6 m/s^2
+  EXPECT_NEAR(std::hypot(caught_up.px - before.px, caught_up.py - before.py), coasted, 0.6);
+  double top = 0.0;
+  for (std::size_t k = resume + 5; k < rows.size(); ++k) {
+    top = std::max(top, rows[k].v);
+    EXPECT_EQ(rows[k].mode, "SAFE_STOP") << rows[k].t;
+  }
+  EXPECT_LT(top, 0.5) << "the controlled stop drove the standing truck off";
+  const auto j = read_json(json);
+  EXPECT_EQ(j["final_mode"], "SAFE_STOP");
+  EXPECT_EQ(j["guard_trip"], "missed_deadlines");
 }
 
 // The mock's bus, recorded as candump -l, decodes with convoy-can: our SET_RPM and servo
