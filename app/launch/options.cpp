@@ -20,7 +20,7 @@ Options default_options(const char* argv0) {
 }
 
 struct FaultFlags {
-  std::vector<std::string> kills, cuts;
+  std::vector<std::string> kills, cuts, pauses;
 };
 
 void declare_flags(CLI::App& app, Options& o, FaultFlags& faults) {
@@ -31,6 +31,7 @@ void declare_flags(CLI::App& app, Options& o, FaultFlags& faults) {
   app.add_flag("--netns", o.netns, "one network namespace per truck, veth pairs and a bridge (root)");
   app.add_option("--kill", faults.kills, "I@T: SIGKILL truck I at T s");
   app.add_option("--cut", faults.cuts, "I@T1-T2: cut truck I off the network from T1 to T2 s (needs --netns)");
+  app.add_option("--pause", faults.pauses, "I@T1-T2: SIGSTOP truck I at T1 s, SIGCONT at T2 s (a stalled computer)");
   app.add_flag("--json", o.json, "print the result as one JSON object");
   app.add_option("--out", o.out_dir, "keep each truck's output, JSON report and CSV log here (default: a temporary directory)");
   app.add_option("--convoyd", o.convoyd, "the convoyd binary")->capture_default_str();
@@ -57,6 +58,15 @@ bool check_faults(const FaultFlags& flags, Options& o) {
     }
     if (!o.netns) {
       std::fprintf(stderr, "convoy-launch: --cut needs --netns (a cut is a link going down)\n");
+      return false;
+    }
+    o.faults.push_back(*e);
+  }
+  for (const auto& p : flags.pauses) {
+    auto e = parse_fault(p, FaultEvent::kPause);
+    if (!is_truck(e, o.trucks)) {
+      std::fprintf(stderr, "convoy-launch: --pause '%s': expected I@T1-T2 with 1 <= I <= %d and T1 < T2\n", p.c_str(),
+                   o.trucks);
       return false;
     }
     o.faults.push_back(*e);

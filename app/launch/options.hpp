@@ -12,16 +12,22 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;  // a truck failed to start or exited badly
 inline constexpr int kExitUsage = 2;
 
-// A fault on the schedule: SIGKILL a truck at t0, or cut its link over [t0, t1).
-// Times are seconds on the launch clock; `text` is the flag's value as given.
+// A fault on the schedule: SIGKILL a truck at t0, cut its link over [t0, t1), or stop
+// its process over [t0, t1) (SIGSTOP, then SIGCONT: a stalled computer whose vehicle
+// drives on). Times are seconds on the launch clock; `text` is the flag's value as given.
 struct FaultEvent {
-  enum Kind { kKill, kCut } kind;
+  enum Kind { kKill, kCut, kPause } kind;
   int truck;
   double t0, t1;
   std::string text;
   bool started = false, ended = false;
   std::int64_t real_at = 0;  // CLOCK_REALTIME when it happened: detection delays count from here
 };
+
+// "kill", "cut" or "pause", as the flags and the report name them.
+[[nodiscard]] inline const char* fault_name(FaultEvent::Kind k) {
+  return k == FaultEvent::kKill ? "kill" : k == FaultEvent::kCut ? "cut" : "pause";
+}
 
 struct Options {
   int trucks = 3;
@@ -30,7 +36,7 @@ struct Options {
   double duration_s = 30.0;
   bool netns = false;
   bool json = false;
-  std::vector<FaultEvent> faults;  // the kills first, then the cuts, each in the order given
+  std::vector<FaultEvent> faults;  // the kills, the cuts, then the pauses, each in the order given
   std::string out_dir;             // empty: a temporary directory
   std::string convoyd;
 };
@@ -44,7 +50,8 @@ struct CommandLine {
 
 [[nodiscard]] CommandLine parse_command_line(int argc, char** argv);
 
-// "I@T" for a kill, "I@T1-T2" with T1 < T2 for a cut; the truck index is not checked.
+// "I@T" for a kill, "I@T1-T2" with T1 < T2 for a cut or a pause; the truck index is not
+// checked.
 [[nodiscard]] std::optional<FaultEvent> parse_fault(const std::string& text, FaultEvent::Kind kind);
 
 }  // namespace convoy::launch

@@ -100,7 +100,7 @@ nlohmann::json detection_delays(const std::vector<FaultEvent>& faults, std::map<
     for (int w : watchers) {
       if (w < 1 || w > trucks || !reports.count(w)) continue;
       const nlohmann::json ms = first_loss_after(reports[w]["mode_changes"], e.real_at);
-      delays.push_back({{"event", (e.kind == FaultEvent::kKill ? "kill " : "cut ") + e.text}, {"truck", w}, {"ms", ms}});
+      delays.push_back({{"event", std::string(fault_name(e.kind)) + " " + e.text}, {"truck", w}, {"ms", ms}});
     }
   }
   return delays;

@@ -143,15 +143,21 @@ void LaunchSession::apply_faults(double t, ConvoyChecker& checker) {
       if (e.kind == FaultEvent::kKill) {
         trucks_.kill_on_schedule(e.truck);
         checker.truck_killed(e.truck);
-      } else {
+      } else if (e.kind == FaultEvent::kCut) {
         nets_->set_link(e.truck, false);
+      } else {
+        trucks_.pause(e.truck, true);
       }
-      std::fprintf(log_, "t=%.2f: %s %s\n", t, e.kind == FaultEvent::kKill ? "kill" : "cut", e.text.c_str());
+      std::fprintf(log_, "t=%.2f: %s %s\n", t, fault_name(e.kind), e.text.c_str());
     }
-    if (e.kind == FaultEvent::kCut && e.started && !e.ended && t >= e.t1) {
+    if (e.kind != FaultEvent::kKill && e.started && !e.ended && t >= e.t1) {
       e.ended = true;
-      nets_->set_link(e.truck, true);
-      std::fprintf(log_, "t=%.2f: restore %s\n", t, e.text.c_str());
+      if (e.kind == FaultEvent::kCut) {
+        nets_->set_link(e.truck, true);
+      } else {
+        trucks_.pause(e.truck, false);
+      }
+      std::fprintf(log_, "t=%.2f: %s %s\n", t, e.kind == FaultEvent::kCut ? "restore" : "continue", e.text.c_str());
     }
   }
 }

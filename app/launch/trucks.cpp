@@ -98,6 +98,11 @@ void Trucks::kill_on_schedule(int truck) {
   if (t.pid > 0) kill(t.pid, SIGKILL);  // never kill(-1): a truck that failed to fork
 }
 
+void Trucks::pause(int truck, bool stop) {
+  const TruckProcess& t = trucks_[static_cast<std::size_t>(truck - 1)];
+  if (t.pid > 0 && !t.exited) kill(t.pid, stop ? SIGSTOP : SIGCONT);
+}
+
 void Trucks::signal_running(int sig) {
   for (auto& t : trucks_) {
     if (t.pid > 0 && !t.exited) kill(t.pid, sig);
@@ -113,6 +118,7 @@ bool Trucks::all_exited() const {
 
 void Trucks::stop_all() {
   signal_running(SIGTERM);
+  signal_running(SIGCONT);  // a truck still paused takes the SIGTERM now
   for (int k = 0; k < 100; ++k) {
     reap(false);
     if (all_exited()) break;

@@ -40,7 +40,10 @@ class Trucks {
   // A truck that exited without being killed on schedule makes the whole run fail.
   void throw_if_one_exited_early() const;
   void kill_on_schedule(int truck);
-  // SIGTERM (each truck stops, flushes and writes its report), SIGKILL after 5 s.
+  // SIGSTOP (`stop`) or SIGCONT: the whole process stands still, as a stalled computer.
+  void pause(int truck, bool stop);
+  // SIGTERM (each truck stops, flushes and writes its report), SIGKILL after 5 s. A
+  // paused truck is continued first, or the SIGTERM would wait for it.
   void stop_all();
 
   [[nodiscard]] const std::vector<TruckProcess>& all() const { return trucks_; }
