@@ -116,6 +116,13 @@ list(FILTER convoyd_tests EXCLUDE REGEX "^ConvoydRealtime\\.")
 set_tests_properties(${convoyd_tests} PROPERTIES LABELS "cli;fault" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 set_tests_properties(${convoyd_rt_tests} PROPERTIES LABELS "realtime" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 
+# convoy-launch's checker (app/launch/checker.cpp, built here from its source): its model
+# of a truck it cannot hear, against the mock backend that truck runs.
+convoy_test(test_launch_checker LABELS unit SOURCES unit/test_launch_checker.cpp ${PROJECT_SOURCE_DIR}/app/launch/checker.cpp
+            LIBS convoy::hal_mock convoy::comms convoy::runtime convoy::sim convoy::config convoy::world)
+target_include_directories(test_launch_checker PRIVATE ${PROJECT_SOURCE_DIR}/app/launch)
+target_compile_definitions(test_launch_checker PRIVATE CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+
 # The multi-process convoy (Cyclone DDS between real processes). Label launch.
 add_executable(test_launch integration/test_launch.cpp)
 target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy_warnings)

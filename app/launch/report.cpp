@@ -15,6 +15,19 @@ nlohmann::json number_or_null(const std::optional<double>& x) {
   return x ? nlohmann::json(*x) : nlohmann::json(nullptr);
 }
 
+nlohmann::json silences_json(const std::vector<Silence>& silences) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& s : silences) {
+    a.push_back({{"truck", s.truck},
+                 {"from_s", s.from_s},
+                 {"to_s", number_or_null(s.to_s)},
+                 {"model_error_m", number_or_null(s.model_error_m)},
+                 {"samples_compared", s.samples_compared},
+                 {"min_gap_m", number_or_null(s.min_gap_m)}});
+  }
+  return a;
+}
+
 void add_mode_changes(nlohmann::json& report, int truck, std::int64_t start_real, nlohmann::json& mode_changes) {
   for (const auto& m : report["mode_changes"]) {
     mode_changes.push_back({{"truck", truck},
@@ -119,6 +132,9 @@ nlohmann::json result_object(const RunFacts& run, const CheckSummary& check, con
           {"min_gap_m", number_or_null(check.min_gap_m)},
           {"em1_mean", number_or_null(check.em1_mean)},
           {"em2_mean", number_or_null(check.em2_mean)},
+          {"silences", silences_json(check.silences)},
+          {"silences_dropped", check.silences_dropped},
+          {"silent_model_error_m", number_or_null(check.silent_model_error_m)},
           {"deadline_ms", run.deadline_ms},
           {"stale_detect_ms", detection},
           {"rejected", trucks.rejected},
@@ -137,6 +153,11 @@ void print_result(const nlohmann::json& result, bool json) {
               result["duration_s"].get<double>(), result["netns"].get<bool>() ? " (netns)" : "",
               result["collisions"].get<int>(), result["min_gap_m"].dump().c_str(), result["em1_mean"].dump().c_str(),
               result["em2_mean"].dump().c_str());
+  for (const auto& s : result["silences"]) {
+    std::printf("  truck %d silent from %.2f s to %s s: modelled, min gap %s m, model error %s m (%d samples)\n",
+                s["truck"].get<int>(), s["from_s"].get<double>(), s["to_s"].dump().c_str(),
+                s["min_gap_m"].dump().c_str(), s["model_error_m"].dump().c_str(), s["samples_compared"].get<int>());
+  }
   for (const auto& s : result["stale_detect_ms"]) {
     std::printf("  %s: truck %d detected after %s ms\n", s["event"].get<std::string>().c_str(), s["truck"].get<int>(),
                 s["ms"].dump().c_str());

@@ -70,7 +70,7 @@ class LaunchSession {
  private:
   nlohmann::json drive_and_report();
   void drive(comms::DdsLink& link, ConvoyChecker& checker, Clock::time_point t_start);
-  void apply_faults(double t, ConvoyChecker& checker);
+  void apply_faults(double t);
   void publish_leader_command(comms::DdsLink& link, double t);
   nlohmann::json report(const CheckSummary& check, std::int64_t start_real);
   [[nodiscard]] TruckCommand truck_command() const;
@@ -129,20 +129,19 @@ void LaunchSession::drive(comms::DdsLink& link, ConvoyChecker& checker, Clock::t
     if (t >= options_.duration_s || g_interrupted) break;
     trucks_.reap(false);
     trucks_.throw_if_one_exited_early();
-    apply_faults(t, checker);
+    apply_faults(t);
     publish_leader_command(link, t);
     checker.look(link, t);
   }
 }
 
-void LaunchSession::apply_faults(double t, ConvoyChecker& checker) {
+void LaunchSession::apply_faults(double t) {
   for (auto& e : options_.faults) {
     if (!e.started && t >= e.t0) {
       e.started = true;
       e.real_at = runtime::realtime_ns();
       if (e.kind == FaultEvent::kKill) {
         trucks_.kill_on_schedule(e.truck);
-        checker.truck_killed(e.truck);
       } else if (e.kind == FaultEvent::kCut) {
         nets_->set_link(e.truck, false);
       } else {
@@ -222,7 +221,8 @@ CheckerParams LaunchSession::checker_params() const {
           .wheelbase_m = c.vehicle.wheelbase_m,
           .k_min_gap = c.gains.k_min_gap,
           .lambda1 = c.gains.lambda1,
-          .metrics_until = first_fault};
+          .metrics_until = first_fault,
+          .command_timeout_s = truck_config_.vesc.command_timeout_ms * 1e-3};
 }
 
 void LaunchSession::release() {

@@ -144,6 +144,85 @@ TEST(Launch, MiddleTruckDiesItsNeighboursDetectAndStop) {
   expect_clean(r);
 }
 
+// The one silence of a run, for `truck`; fails the test if there is not exactly one.
+const nlohmann::json* only_silence(const nlohmann::json& r, int truck) {
+  const nlohmann::json* found = nullptr;
+  int n = 0;
+  for (const auto& s : r["silences"]) {
+    if (s["truck"] == truck) {
+      found = &s;
+      ++n;
+    }
+  }
+  EXPECT_EQ(n, 1) << r["silences"].dump();
+  return n == 1 ? found : nullptr;
+}
+
+// Truck 2 of 3 stopped whole (SIGSTOP, a stalled computer) at full speed for 4 s. Its
+// vehicle drives on for the VESC's timeout and brakes; the checker cannot hear it and
+// keeps it in every check, moved by that model; when it is heard again, the samples its
+// world publishes while catching up are compared with the model. Its neighbours detect
+// the silence and stop; no collision, none hidden.
+TEST(Launch, PausedMiddleTruckStaysInTheChecksAndItsNeighboursStop) {
+  const auto r = launch("--trucks 3 --duration 17 --pause 2@10-14");
+  ASSERT_TRUE(r.is_object());
+  EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
+  ASSERT_TRUE(r["min_gap_m"].is_number());
+  EXPECT_GT(r["min_gap_m"].get<double>(), 0.5);
+  const nlohmann::json* s = only_silence(r, 2);
+  ASSERT_NE(s, nullptr);
+  EXPECT_NEAR((*s)["from_s"].get<double>(), 10.0, 0.15);
+  ASSERT_TRUE((*s)["to_s"].is_number()) << s->dump();
+  EXPECT_GT((*s)["to_s"].get<double>(), 14.0);
+  EXPECT_LT((*s)["to_s"].get<double>(), 14.6);
+  ASSERT_TRUE((*s)["min_gap_m"].is_number()) << "truck 2 was left out of the checks: " << s->dump();
+  EXPECT_GT((*s)["min_gap_m"].get<double>(), 0.5);
+  ASSERT_TRUE((*s)["model_error_m"].is_number()) << s->dump();
+  EXPECT_GE((*s)["samples_compared"].get<int>(), 1);
+  EXPECT_LT((*s)["model_error_m"].get<double>(), 0.5);  // 3.6 m driven while silent
+  EXPECT_LT(r["silent_model_error_m"].get<double>(), 0.5);
+  // Trucks 1 and 3 heard it go and stopped; truck 2 latched SAFE_STOP on resume.
+  const auto* follower_lost = first_change(r, 1, "DEGRADED", 10.0);
+  ASSERT_NE(follower_lost, nullptr);
+  EXPECT_EQ((*follower_lost)["reason"], "follower_lost");
+  EXPECT_LT((*follower_lost)["t"].get<double>(), 10.5);
+  const auto* lead_lost = first_change(r, 3, "DEGRADED", 10.0);
+  ASSERT_NE(lead_lost, nullptr);
+  EXPECT_EQ((*lead_lost)["reason"], "lead_lost");
+  EXPECT_LT((*lead_lost)["t"].get<double>(), 10.5);
+  const auto* stalled = first_change(r, 2, "SAFE_STOP", 13.9);
+  ASSERT_NE(stalled, nullptr);
+  EXPECT_EQ((*stalled)["reason"], "stall_guard");
+  int detected = 0;
+  for (const auto& d : r["stale_detect_ms"]) {
+    ASSERT_TRUE(d["ms"].is_number()) << d.dump();
+    EXPECT_LE(d["ms"].get<double>(), 3.0 * r["deadline_ms"].get<double>()) << d.dump();
+    ++detected;
+  }
+  EXPECT_EQ(detected, 2);
+  expect_clean(r);
+}
+
+// The leader stopped whole at full speed: it coasts 100 ms and brakes at 6 m/s^2; truck 2
+// detects it and brakes behind it at the deceleration limit. The checker measures the
+// gap between the silent leader (modelled) and its follower the whole time.
+TEST(Launch, PausedLeaderItsFollowerStopsBehindItWithoutCollision) {
+  const auto r = launch("--trucks 3 --duration 16 --pause 1@10-14");
+  ASSERT_TRUE(r.is_object());
+  EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
+  const nlohmann::json* s = only_silence(r, 1);
+  ASSERT_NE(s, nullptr);
+  ASSERT_TRUE((*s)["min_gap_m"].is_number()) << s->dump();
+  EXPECT_GT((*s)["min_gap_m"].get<double>(), 0.5);
+  ASSERT_TRUE((*s)["model_error_m"].is_number()) << s->dump();
+  EXPECT_LT((*s)["model_error_m"].get<double>(), 0.5);
+  const auto* lead_lost = first_change(r, 2, "DEGRADED", 10.0);
+  ASSERT_NE(lead_lost, nullptr);
+  EXPECT_EQ((*lead_lost)["reason"], "lead_lost");
+  EXPECT_LT((*lead_lost)["t"].get<double>(), 10.5);
+  expect_clean(r);
+}
+
 TEST(Launch, NetnsCutDegradesThenRejoins) {
   if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
   std::string logs[3];
