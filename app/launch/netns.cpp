@@ -1,11 +1,15 @@
 #include "netns.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sched.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <regex>
 #include <stdexcept>
 #include <utility>
 
@@ -34,7 +38,44 @@ bool run_command(const std::vector<std::string>& argv, std::FILE* log) {
   return WIFEXITED(status) && WEXITSTATUS(status) == 0;
 }
 
+// Whether `pid` is a running convoy-launch other than this process. Its comm is the
+// binary's name (at most 15 characters; "convoy-launch" is 13).
+bool launcher_alive(long pid) {
+  if (pid <= 0 || pid == static_cast<long>(getpid())) return false;
+  std::ifstream f("/proc/" + std::to_string(pid) + "/comm");
+  std::string comm;
+  return f && std::getline(f, comm) && comm == "convoy-launch";
+}
+
 }  // namespace
+
+int Netns::remove_stale(std::FILE* log) {
+  const std::regex ns_name("cv([0-9]{1,9})-(hub|t[0-9]+)");
+  const std::regex veth_name("cv([0-9]{1,9})[th][0-9]+");
+  int removed = 0;
+  std::error_code ec;
+  auto stale = [&](const std::string& name, const std::regex& re, long& pid) {
+    std::smatch m;
+    if (!std::regex_match(name, m, re)) return false;
+    pid = std::strtol(m[1].str().c_str(), nullptr, 10);
+    return !launcher_alive(pid);
+  };
+  for (const auto& e : std::filesystem::directory_iterator("/var/run/netns", ec)) {
+    const std::string name = e.path().filename().string();
+    long pid = 0;
+    if (!stale(name, ns_name, pid)) continue;
+    std::fprintf(stderr, "convoy-launch: removing network namespace %s, left by launcher pid %ld (gone)\n",
+                 name.c_str(), pid);
+    if (run_command({"ip", "netns", "del", name}, log)) ++removed;
+  }
+  // A pair still in this namespace: its launcher died during the set-up.
+  for (const auto& e : std::filesystem::directory_iterator("/sys/class/net", ec)) {
+    const std::string name = e.path().filename().string();
+    long pid = 0;
+    if (stale(name, veth_name, pid)) (void)run_command({"ip", "link", "del", name}, log);
+  }
+  return removed;
+}
 
 Netns::Netns(std::string tag, int trucks, std::FILE* log) : tag_(std::move(tag)), log_(log) {
   try {

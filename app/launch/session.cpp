@@ -39,7 +39,10 @@ struct RunIds {
 
 RunIds ids_of_this_run() {
   const auto pid = static_cast<std::uint32_t>(getpid());
-  return {"cv" + std::to_string(pid % 10000u), 100 + pid % 130u, 1000 + pid % 1'000'000u};
+  // The namespaces' tag carries the whole pid, so a later launch can tell whether the
+  // launcher that made them is gone (Netns::remove_stale); veth names stay within 15
+  // characters (cv + 7 digits + t + 2).
+  return {"cv" + std::to_string(pid), 100 + pid % 130u, 1000 + pid % 1'000'000u};
 }
 
 // Makes the output directory (a temporary one unless --out named it) and opens
@@ -107,7 +110,10 @@ int LaunchSession::run() {
 }
 
 nlohmann::json LaunchSession::drive_and_report() {
-  if (options_.netns) nets_.emplace(ids_.netns_tag, options_.trucks, log_);
+  if (options_.netns) {
+    (void)Netns::remove_stale(log_);
+    nets_.emplace(ids_.netns_tag, options_.trucks, log_);
+  }
   trucks_.start_all(truck_command(), nets_ ? &*nets_ : nullptr, log_);
   // The launcher's own participant (checker, leader command) must be created inside
   // namespace 0: Cyclone's threads and sockets stay where they were made.

@@ -1,6 +1,7 @@
 #include "trucks.hpp"
 
 #include <fcntl.h>
+#include <sys/prctl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -36,9 +37,17 @@ void log_command(std::FILE* log, int truck, const std::vector<std::string>& argv
   std::fflush(log);  // before fork: the child must not inherit unwritten lines
 }
 
+// The child dies with the launcher: PR_SET_PDEATHSIG, set between fork and exec, sends
+// it SIGKILL when the thread that forked it (the launcher's main thread) ends, however
+// it ends (a SIGKILL of convoy-launch included). SIGKILL, not SIGTERM: a paused truck
+// would keep a SIGTERM pending for ever. `ip netns exec` execs convoyd in the same
+// process without setuid or file capabilities, so the setting survives both execs. A
+// launcher that died before prctl ran is caught by comparing getppid() with its pid.
 pid_t spawn(std::vector<std::string> argv, const std::string& out, const std::string& err) {
+  const pid_t launcher = getpid();
   const pid_t pid = fork();
   if (pid == 0) {
+    if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != launcher) _exit(126);
     const int fo = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fo, 1);
@@ -70,6 +79,8 @@ void Trucks::start_all(const TruckCommand& command, const Netns* nets, std::FILE
     argv.insert(argv.end(), convoyd.begin(), convoyd.end());
     log_command(log, t.index, argv);
     t.pid = spawn(std::move(argv), t.out, t.err);
+    std::fprintf(log, "  truck %d pid %d\n", t.index, static_cast<int>(t.pid));
+    std::fflush(log);
   }
 }
 

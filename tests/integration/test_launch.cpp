@@ -3,9 +3,12 @@
 // namespaces the launcher creates (root).
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -14,6 +17,8 @@
 #include <iterator>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
 #include <utility>
 
 #include <nlohmann/json.hpp>
@@ -221,6 +226,112 @@ TEST(Launch, PausedLeaderItsFollowerStopsBehindItWithoutCollision) {
   EXPECT_EQ((*lead_lost)["reason"], "lead_lost");
   EXPECT_LT((*lead_lost)["t"].get<double>(), 10.5);
   expect_clean(r);
+}
+
+// convoy-launch started in the background with --out `dir`; its pid.
+pid_t start_launcher(const std::string& dir, const std::string& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string cmd = std::string(CONVOY_LAUNCH_PATH) + " --out " + dir + " " + args + " > /dev/null 2>&1";
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+// The trucks' pids from launch.log ("  truck I pid P"), once all `trucks` are there.
+std::vector<pid_t> truck_pids(const std::string& dir, int trucks) {
+  for (int k = 0; k < 200; ++k) {
+    std::vector<pid_t> pids;
+    std::istringstream log(slurp(dir + "/launch.log"));
+    for (std::string line; std::getline(log, line);) {
+      int i = 0, p = 0;
+      if (std::sscanf(line.c_str(), "  truck %d pid %d", &i, &p) == 2) pids.push_back(p);
+    }
+    if (static_cast<int>(pids.size()) == trucks) return pids;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return {};
+}
+
+// A process that has exited (a zombie no one has reaped yet counts as gone).
+bool gone(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string text;
+  if (!stat || !std::getline(stat, text)) return true;
+  const auto close = text.rfind(')');
+  return close != std::string::npos && text.size() > close + 2 && text[close + 2] == 'Z';
+}
+
+// Every process whose command line names `dir` (the trucks' --profile-json and --log).
+std::vector<pid_t> processes_naming(const std::string& dir) {
+  std::vector<pid_t> found;
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmdline = slurp(e.path().string() + "/cmdline");
+    std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
+    if (cmdline.find(dir + "/truck") != std::string::npos) found.push_back(std::stoi(name));
+  }
+  return found;
+}
+
+// kill -KILL of the launcher: its trucks must not drive on without it. Each convoyd gets
+// SIGKILL from the kernel when the launcher dies (PR_SET_PDEATHSIG).
+void expect_trucks_die_with_the_launcher(const std::string& args, int trucks, const std::string& dir) {
+  const pid_t launcher = start_launcher(dir, args);
+  ASSERT_GT(launcher, 0);
+  const std::vector<pid_t> pids = truck_pids(dir, trucks);
+  ASSERT_EQ(static_cast<int>(pids.size()), trucks) << slurp(dir + "/launch.log");
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // driving
+  for (pid_t p : pids) ASSERT_FALSE(gone(p)) << "truck pid " << p << " did not start";
+  ASSERT_EQ(kill(launcher, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
+  bool all_gone = false;
+  for (int k = 0; k < 50 && !all_gone; ++k) {  // 5 s
+    all_gone = std::all_of(pids.begin(), pids.end(), gone) && processes_naming(dir).empty();
+    if (!all_gone) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_TRUE(all_gone) << processes_naming(dir).size() << " processes still name " << dir;
+  for (pid_t p : processes_naming(dir)) kill(p, SIGKILL);  // no leftovers for the next test
+}
+
+TEST(Launch, KilledLauncherTakesItsTrucksWithIt) {
+  const std::string dir = "/tmp/convoy_launch_test_" + std::to_string(getpid()) + "_sigkill";
+  expect_trucks_die_with_the_launcher("--trucks 3 --duration 60", 3, dir);
+  std::filesystem::remove_all(dir);
+}
+
+// With --netns also the namespaces stay behind a SIGKILLed launcher (nothing is left to
+// delete them); the next --netns launch finds them by the dead launcher's pid in their
+// names and removes them.
+TEST(Launch, NetnsLauncherKilledItsTrucksDieAndTheNextRunRemovesItsNamespaces) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  const std::string dir = "/tmp/convoy_launch_test_" + std::to_string(getpid()) + "_sigkill_netns";
+  expect_trucks_die_with_the_launcher("--trucks 2 --duration 60 --netns", 2, dir);
+  std::string tag;
+  {
+    std::istringstream log(slurp(dir + "/launch.log"));
+    for (std::string line; std::getline(log, line) && tag.empty();) {
+      const auto at = line.find("ip netns add ");
+      if (at != std::string::npos) tag = line.substr(at + 13, line.find("-hub") - (at + 13));
+    }
+  }
+  std::filesystem::remove_all(dir);
+  ASSERT_FALSE(tag.empty());
+  auto left = [&] {
+    int n = 0;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator("/var/run/netns", ec)) {
+      n += e.path().filename().string().rfind(tag + "-", 0) == 0;
+    }
+    return n;
+  };
+  EXPECT_EQ(left(), 4) << tag;  // the hub, the launcher's own, two trucks
+  const auto r = launch("--trucks 1 --duration 1 --netns");
+  ASSERT_TRUE(r.is_object());
+  EXPECT_EQ(left(), 0) << tag;
 }
 
 TEST(Launch, NetnsCutDegradesThenRejoins) {
