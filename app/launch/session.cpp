@@ -39,7 +39,10 @@ struct RunIds {
 
 RunIds ids_of_this_run() {
   const auto pid = static_cast<std::uint32_t>(getpid());
-  return {"cv" + std::to_string(pid % 10000u), 100 + pid % 130u, 1000 + pid % 1'000'000u};
+  // The namespaces' tag carries the whole pid, so a later launch can tell whether the
+  // launcher that made them is gone (Netns::remove_stale); veth names stay within 15
+  // characters (cv + 7 digits + t + 2).
+  return {"cv" + std::to_string(pid), 100 + pid % 130u, 1000 + pid % 1'000'000u};
 }
 
 // Makes the output directory (a temporary one unless --out named it) and opens
@@ -70,7 +73,7 @@ class LaunchSession {
  private:
   nlohmann::json drive_and_report();
   void drive(comms::DdsLink& link, ConvoyChecker& checker, Clock::time_point t_start);
-  void apply_faults(double t, ConvoyChecker& checker);
+  void apply_faults(double t);
   void publish_leader_command(comms::DdsLink& link, double t);
   nlohmann::json report(const CheckSummary& check, std::int64_t start_real);
   [[nodiscard]] TruckCommand truck_command() const;
@@ -107,7 +110,10 @@ int LaunchSession::run() {
 }
 
 nlohmann::json LaunchSession::drive_and_report() {
-  if (options_.netns) nets_.emplace(ids_.netns_tag, options_.trucks, log_);
+  if (options_.netns) {
+    (void)Netns::remove_stale(log_);
+    nets_.emplace(ids_.netns_tag, options_.trucks, log_);
+  }
   trucks_.start_all(truck_command(), nets_ ? &*nets_ : nullptr, log_);
   // The launcher's own participant (checker, leader command) must be created inside
   // namespace 0: Cyclone's threads and sockets stay where they were made.
@@ -129,29 +135,34 @@ void LaunchSession::drive(comms::DdsLink& link, ConvoyChecker& checker, Clock::t
     if (t >= options_.duration_s || g_interrupted) break;
     trucks_.reap(false);
     trucks_.throw_if_one_exited_early();
-    apply_faults(t, checker);
+    apply_faults(t);
     publish_leader_command(link, t);
     checker.look(link, t);
   }
 }
 
-void LaunchSession::apply_faults(double t, ConvoyChecker& checker) {
+void LaunchSession::apply_faults(double t) {
   for (auto& e : options_.faults) {
     if (!e.started && t >= e.t0) {
       e.started = true;
       e.real_at = runtime::realtime_ns();
       if (e.kind == FaultEvent::kKill) {
         trucks_.kill_on_schedule(e.truck);
-        checker.truck_killed(e.truck);
-      } else {
+      } else if (e.kind == FaultEvent::kCut) {
         nets_->set_link(e.truck, false);
+      } else {
+        trucks_.pause(e.truck, true);
       }
-      std::fprintf(log_, "t=%.2f: %s %s\n", t, e.kind == FaultEvent::kKill ? "kill" : "cut", e.text.c_str());
+      std::fprintf(log_, "t=%.2f: %s %s\n", t, fault_name(e.kind), e.text.c_str());
     }
-    if (e.kind == FaultEvent::kCut && e.started && !e.ended && t >= e.t1) {
+    if (e.kind != FaultEvent::kKill && e.started && !e.ended && t >= e.t1) {
       e.ended = true;
-      nets_->set_link(e.truck, true);
-      std::fprintf(log_, "t=%.2f: restore %s\n", t, e.text.c_str());
+      if (e.kind == FaultEvent::kCut) {
+        nets_->set_link(e.truck, true);
+      } else {
+        trucks_.pause(e.truck, false);
+      }
+      std::fprintf(log_, "t=%.2f: %s %s\n", t, e.kind == FaultEvent::kCut ? "restore" : "continue", e.text.c_str());
     }
   }
 }
@@ -216,7 +227,8 @@ CheckerParams LaunchSession::checker_params() const {
           .wheelbase_m = c.vehicle.wheelbase_m,
           .k_min_gap = c.gains.k_min_gap,
           .lambda1 = c.gains.lambda1,
-          .metrics_until = first_fault};
+          .metrics_until = first_fault,
+          .command_timeout_s = truck_config_.vesc.command_timeout_ms * 1e-3};
 }
 
 void LaunchSession::release() {

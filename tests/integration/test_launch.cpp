@@ -3,9 +3,12 @@
 // namespaces the launcher creates (root).
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -14,6 +17,8 @@
 #include <iterator>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
 #include <utility>
 
 #include <nlohmann/json.hpp>
@@ -142,6 +147,191 @@ TEST(Launch, MiddleTruckDiesItsNeighboursDetectAndStop) {
     EXPECT_LT(t["final_speed"].get<double>(), 0.3) << t.dump();  // both stopped within 6 s
   }
   expect_clean(r);
+}
+
+// The one silence of a run, for `truck`; fails the test if there is not exactly one.
+const nlohmann::json* only_silence(const nlohmann::json& r, int truck) {
+  const nlohmann::json* found = nullptr;
+  int n = 0;
+  for (const auto& s : r["silences"]) {
+    if (s["truck"] == truck) {
+      found = &s;
+      ++n;
+    }
+  }
+  EXPECT_EQ(n, 1) << r["silences"].dump();
+  return n == 1 ? found : nullptr;
+}
+
+// Truck 2 of 3 stopped whole (SIGSTOP, a stalled computer) at full speed for 4 s. Its
+// vehicle drives on for the VESC's timeout and brakes; the checker cannot hear it and
+// keeps it in every check, moved by that model; when it is heard again, the samples its
+// world publishes while catching up are compared with the model. Its neighbours detect
+// the silence and stop; no collision, none hidden.
+TEST(Launch, PausedMiddleTruckStaysInTheChecksAndItsNeighboursStop) {
+  const auto r = launch("--trucks 3 --duration 17 --pause 2@10-14");
+  ASSERT_TRUE(r.is_object());
+  EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
+  ASSERT_TRUE(r["min_gap_m"].is_number());
+  EXPECT_GT(r["min_gap_m"].get<double>(), 0.5);
+  const nlohmann::json* s = only_silence(r, 2);
+  ASSERT_NE(s, nullptr);
+  EXPECT_NEAR((*s)["from_s"].get<double>(), 10.0, 0.15);
+  ASSERT_TRUE((*s)["to_s"].is_number()) << s->dump();
+  EXPECT_GT((*s)["to_s"].get<double>(), 14.0);
+  EXPECT_LT((*s)["to_s"].get<double>(), 14.6);
+  ASSERT_TRUE((*s)["min_gap_m"].is_number()) << "truck 2 was left out of the checks: " << s->dump();
+  EXPECT_GT((*s)["min_gap_m"].get<double>(), 0.5);
+  ASSERT_TRUE((*s)["model_error_m"].is_number()) << s->dump();
+  EXPECT_GE((*s)["samples_compared"].get<int>(), 1);
+  EXPECT_LT((*s)["model_error_m"].get<double>(), 0.5);  // 3.6 m driven while silent
+  EXPECT_LT(r["silent_model_error_m"].get<double>(), 0.5);
+  // Trucks 1 and 3 heard it go and stopped; truck 2 latched SAFE_STOP on resume.
+  const auto* follower_lost = first_change(r, 1, "DEGRADED", 10.0);
+  ASSERT_NE(follower_lost, nullptr);
+  EXPECT_EQ((*follower_lost)["reason"], "follower_lost");
+  EXPECT_LT((*follower_lost)["t"].get<double>(), 10.5);
+  const auto* lead_lost = first_change(r, 3, "DEGRADED", 10.0);
+  ASSERT_NE(lead_lost, nullptr);
+  EXPECT_EQ((*lead_lost)["reason"], "lead_lost");
+  EXPECT_LT((*lead_lost)["t"].get<double>(), 10.5);
+  const auto* stalled = first_change(r, 2, "SAFE_STOP", 13.9);
+  ASSERT_NE(stalled, nullptr);
+  EXPECT_EQ((*stalled)["reason"], "stall_guard");
+  int detected = 0;
+  for (const auto& d : r["stale_detect_ms"]) {
+    ASSERT_TRUE(d["ms"].is_number()) << d.dump();
+    EXPECT_LE(d["ms"].get<double>(), 3.0 * r["deadline_ms"].get<double>()) << d.dump();
+    ++detected;
+  }
+  EXPECT_EQ(detected, 2);
+  expect_clean(r);
+}
+
+// The leader stopped whole at full speed: it coasts 100 ms and brakes at 6 m/s^2; truck 2
+// detects it and brakes behind it at the deceleration limit. The checker measures the
+// gap between the silent leader (modelled) and its follower the whole time.
+TEST(Launch, PausedLeaderItsFollowerStopsBehindItWithoutCollision) {
+  const auto r = launch("--trucks 3 --duration 16 --pause 1@10-14");
+  ASSERT_TRUE(r.is_object());
+  EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
+  const nlohmann::json* s = only_silence(r, 1);
+  ASSERT_NE(s, nullptr);
+  ASSERT_TRUE((*s)["min_gap_m"].is_number()) << s->dump();
+  EXPECT_GT((*s)["min_gap_m"].get<double>(), 0.5);
+  ASSERT_TRUE((*s)["model_error_m"].is_number()) << s->dump();
+  EXPECT_LT((*s)["model_error_m"].get<double>(), 0.5);
+  const auto* lead_lost = first_change(r, 2, "DEGRADED", 10.0);
+  ASSERT_NE(lead_lost, nullptr);
+  EXPECT_EQ((*lead_lost)["reason"], "lead_lost");
+  EXPECT_LT((*lead_lost)["t"].get<double>(), 10.5);
+  expect_clean(r);
+}
+
+// convoy-launch started in the background with --out `dir`; its pid.
+pid_t start_launcher(const std::string& dir, const std::string& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string cmd = std::string(CONVOY_LAUNCH_PATH) + " --out " + dir + " " + args + " > /dev/null 2>&1";
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+// The trucks' pids from launch.log ("  truck I pid P"), once all `trucks` are there.
+std::vector<pid_t> truck_pids(const std::string& dir, int trucks) {
+  for (int k = 0; k < 200; ++k) {
+    std::vector<pid_t> pids;
+    std::istringstream log(slurp(dir + "/launch.log"));
+    for (std::string line; std::getline(log, line);) {
+      int i = 0, p = 0;
+      if (std::sscanf(line.c_str(), "  truck %d pid %d", &i, &p) == 2) pids.push_back(p);
+    }
+    if (static_cast<int>(pids.size()) == trucks) return pids;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return {};
+}
+
+// A process that has exited (a zombie no one has reaped yet counts as gone).
+bool gone(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string text;
+  if (!stat || !std::getline(stat, text)) return true;
+  const auto close = text.rfind(')');
+  return close != std::string::npos && text.size() > close + 2 && text[close + 2] == 'Z';
+}
+
+// Every process whose command line names `dir` (the trucks' --profile-json and --log).
+std::vector<pid_t> processes_naming(const std::string& dir) {
+  std::vector<pid_t> found;
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmdline = slurp(e.path().string() + "/cmdline");
+    std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
+    if (cmdline.find(dir + "/truck") != std::string::npos) found.push_back(std::stoi(name));
+  }
+  return found;
+}
+
+// kill -KILL of the launcher: its trucks must not drive on without it. Each convoyd gets
+// SIGKILL from the kernel when the launcher dies (PR_SET_PDEATHSIG).
+void expect_trucks_die_with_the_launcher(const std::string& args, int trucks, const std::string& dir) {
+  const pid_t launcher = start_launcher(dir, args);
+  ASSERT_GT(launcher, 0);
+  const std::vector<pid_t> pids = truck_pids(dir, trucks);
+  ASSERT_EQ(static_cast<int>(pids.size()), trucks) << slurp(dir + "/launch.log");
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // driving
+  for (pid_t p : pids) ASSERT_FALSE(gone(p)) << "truck pid " << p << " did not start";
+  ASSERT_EQ(kill(launcher, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
+  bool all_gone = false;
+  for (int k = 0; k < 50 && !all_gone; ++k) {  // 5 s
+    all_gone = std::all_of(pids.begin(), pids.end(), gone) && processes_naming(dir).empty();
+    if (!all_gone) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_TRUE(all_gone) << processes_naming(dir).size() << " processes still name " << dir;
+  for (pid_t p : processes_naming(dir)) kill(p, SIGKILL);  // no leftovers for the next test
+}
+
+TEST(Launch, KilledLauncherTakesItsTrucksWithIt) {
+  const std::string dir = "/tmp/convoy_launch_test_" + std::to_string(getpid()) + "_sigkill";
+  expect_trucks_die_with_the_launcher("--trucks 3 --duration 60", 3, dir);
+  std::filesystem::remove_all(dir);
+}
+
+// With --netns also the namespaces stay behind a SIGKILLed launcher (nothing is left to
+// delete them); the next --netns launch finds them by the dead launcher's pid in their
+// names and removes them.
+TEST(Launch, NetnsLauncherKilledItsTrucksDieAndTheNextRunRemovesItsNamespaces) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  const std::string dir = "/tmp/convoy_launch_test_" + std::to_string(getpid()) + "_sigkill_netns";
+  expect_trucks_die_with_the_launcher("--trucks 2 --duration 60 --netns", 2, dir);
+  std::string tag;
+  {
+    std::istringstream log(slurp(dir + "/launch.log"));
+    for (std::string line; std::getline(log, line) && tag.empty();) {
+      const auto at = line.find("ip netns add ");
+      if (at != std::string::npos) tag = line.substr(at + 13, line.find("-hub") - (at + 13));
+    }
+  }
+  std::filesystem::remove_all(dir);
+  ASSERT_FALSE(tag.empty());
+  auto left = [&] {
+    int n = 0;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator("/var/run/netns", ec)) {
+      n += e.path().filename().string().rfind(tag + "-", 0) == 0;
+    }
+    return n;
+  };
+  EXPECT_EQ(left(), 4) << tag;  // the hub, the launcher's own, two trucks
+  const auto r = launch("--trucks 1 --duration 1 --netns");
+  ASSERT_TRUE(r.is_object());
+  EXPECT_EQ(left(), 0) << tag;
 }
 
 TEST(Launch, NetnsCutDegradesThenRejoins) {
