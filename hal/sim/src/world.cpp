@@ -34,6 +34,7 @@ World::World(const WorldParams& params, std::vector<TruckParams> trucks, std::ve
   if (!(params_.dt > 0.0)) throw std::invalid_argument("World: dt must be positive");
   const std::size_t n = truth_.size();
   cmd_.assign(n, VehicleCommand{});
+  cmd_t_.assign(n, -1.0);
   touching_.assign(n, std::vector<bool>(n + params_.walls.size() + params_.columns.size(), false));
 }
 
@@ -43,6 +44,11 @@ void World::command(int i, const VehicleCommand& cmd) {
   if (!std::isfinite(c.speed) || !std::isfinite(c.steer)) return;
   c.speed = std::max(0.0, c.speed);
   cmd_[i] = c;
+  cmd_t_[i] = t_;
+}
+
+bool World::command_timed_out(int i) const {
+  return cmd_t_[i] >= 0.0 && t_ - cmd_t_[i] > trucks_[i].command_timeout_s;
 }
 
 Ground World::ground_at(const Vec2& p) const {
@@ -64,9 +70,11 @@ void World::physics_step(double dt) {
     TruckTruth& s = truth_[i];
     const TruckParams& p = trucks_[i];
     const GroundProperties g = properties(ground_at({s.px, s.py}));
-    // Speed loop: first-order lag toward the (capped) setpoint, within traction.
+    // Speed loop: first-order lag toward the (capped) setpoint, within traction. After the
+    // command timeout the motor controller brakes at its limit (setpoint 0).
+    const bool timed_out = command_timed_out(static_cast<int>(i));
     const double target = std::min(cmd_[i].speed, p.speed_cap);
-    double accel = (target - s.v) / p.speed_tau;
+    double accel = timed_out ? -p.decel_max : (target - s.v) / p.speed_tau;
     accel = std::clamp(accel, -p.decel_max * g.grip, p.accel_max * g.grip);
     accel += g.accel_sigma * normal_(rng_) - (s.v > 0.05 ? g.drag : 0.0);
     s.v = std::max(0.0, s.v + accel * dt);

@@ -29,6 +29,11 @@ struct TruckParams {
   double odom_pos_sigma = 0.02;  // [m]
   double odom_yaw_sigma = 0.005; // [rad]
   double odom_speed_sigma = 0.03;  // [m/s]
+  // The motor controller's own command timeout (the VESC's APPCONF_TIMEOUT_MSEC, 1 s by
+  // default; hal/mock's simulated VESC runs the same): once commanded, a truck whose
+  // commands stop for longer than this gets speed setpoint 0 and brakes at decel_max
+  // (times the ground's grip) until a command comes again. The servo holds its angle.
+  double command_timeout_s = 1.0;  // [s]
 };
 
 enum class Ground { kNormal, kPuddle, kCarpet, kStones, kBrokenFloor };
@@ -90,7 +95,8 @@ class World {
   [[nodiscard]] int trucks() const { return static_cast<int>(truth_.size()); }
   [[nodiscard]] double time() const { return t_; }
 
-  // A non-finite command is refused: the truck holds its previous one.
+  // A non-finite command is refused: the truck holds its previous one, and the refused
+  // command does not count against the command timeout (it never reached the motor).
   void command(int i, const VehicleCommand& cmd);
   // Advances physics by `duration` in steps of params.dt, detecting collisions on the way.
   void advance(double duration);
@@ -110,6 +116,8 @@ class World {
   [[nodiscard]] double min_gap() const { return min_gap_; }
   [[nodiscard]] const WorldParams& params() const { return params_; }
   [[nodiscard]] const TruckParams& truck_params(int i) const { return trucks_[i]; }
+  // Truck i's commands have stopped for longer than its command_timeout_s: it is braking.
+  [[nodiscard]] bool command_timed_out(int i) const;
 
  private:
   void physics_step(double dt);
@@ -119,6 +127,7 @@ class World {
   std::vector<TruckParams> trucks_;
   std::vector<TruckTruth> truth_;
   std::vector<VehicleCommand> cmd_;
+  std::vector<double> cmd_t_;  // world time of each truck's last accepted command; < 0: never
   std::vector<std::vector<bool>> touching_;  // per truck: [trucks..., walls..., columns...]
   std::vector<CollisionEvent> collisions_;
   std::mt19937_64 rng_;
