@@ -22,6 +22,10 @@ class Convoy final : public AnyStack {
     s_.replace_path(p);
     return true;
   }
+  bool inject_solver_divergence(int solves) override {
+    s_.inject_solver_divergence(solves);
+    return true;
+  }
 
  private:
   TruckStack<N> s_;
@@ -33,6 +37,7 @@ class Base final : public AnyStack {
   StackOutputs step(const StackInputs& in, double t) override { return s_.step(in, t); }
   int plan(std::span<control::State>) const override { return 0; }
   bool replace_path(const control::Path&) override { return false; }
+  bool inject_solver_divergence(int) override { return false; }
 
  private:
   BaseStack s_;

@@ -74,6 +74,10 @@ class ConvoyController {
     prob.x0 = in.ego;
     collapse_costs(refs_, params_.gains, prob.state_cost);
     out.solve = solver_.solve();
+    if (injected_divergences_ > 0) {  // fault injection: see inject_divergence()
+      --injected_divergences_;
+      out.solve.status = SolveStatus::kNumericalFailure;
+    }
     const Control u = solver_.first_control();
     if (usable(out.solve.status) && u.allFinite()) {
       out.u = u;
@@ -90,6 +94,11 @@ class ConvoyController {
     solver_.reset();
     last_u_.setZero();
   }
+
+  // For fault injection only (convoy-sim's `solver_divergence` fault): the next `solves`
+  // solves report kNumericalFailure, as a diverged solve does, and take the same way
+  // out: the fallback command and a solver reset. Sets the count, does not add to it.
+  void inject_divergence(int solves) { injected_divergences_ = solves > 0 ? solves : 0; }
 
   [[nodiscard]] const ConvoyReferences<N>& references() const { return refs_; }
   [[nodiscard]] const Solver& solver() const { return solver_; }
@@ -109,6 +118,7 @@ class ConvoyController {
   Solver solver_;
   ConvoyReferences<N> refs_{};
   Control last_u_ = Control::Zero();
+  int injected_divergences_ = 0;
 };
 
 }  // namespace convoy::control

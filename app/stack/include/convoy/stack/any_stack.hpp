@@ -19,6 +19,10 @@ class AnyStack {
   virtual int plan(std::span<control::State> out) const = 0;
   // A new mission path (ours only; false for the base controller).
   virtual bool replace_path(const control::Path& p) = 0;
+  // For fault injection only: the next `solves` solves report divergence through the
+  // solver's own failure path (control::ConvoyController::inject_divergence). False for
+  // the base controller, which has no solver.
+  virtual bool inject_solver_divergence(int solves) = 0;
 };
 
 // Ours, at the horizon in p.controller.horizon (20, 40 or 80).

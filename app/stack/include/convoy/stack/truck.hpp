@@ -105,6 +105,11 @@ class Truck {
   [[nodiscard]] const TruckCounters& counters() const { return counters_; }
   [[nodiscard]] RunMode mode() const { return machine_.mode(); }
   [[nodiscard]] const TruckParams& params() const { return p_; }
+  // For fault injection only (convoy-sim's `solver_divergence` fault): the next `solves`
+  // solves of this truck's controller report divergence, through the same path a real
+  // divergence takes (fallback command, then SAFE_STOP after fallbacks_to_stop). False
+  // for the base controller.
+  bool inject_solver_divergence(int solves) { return stack_->inject_solver_divergence(solves); }
 
   // Decided here and nowhere else: a neighbour counts while its last sample arrived within
   // the timeout on our clock, is itself no older than that, and the transport has not

@@ -70,6 +70,9 @@ class TruckStack {
     ego_s_ = control::kNaN;  // project afresh
   }
 
+  // For fault injection only: control::ConvoyController::inject_divergence.
+  void inject_solver_divergence(int solves) { controller_.inject_divergence(solves); }
+
   [[nodiscard]] const control::Path& path() const { return path_.path(); }
   [[nodiscard]] const control::ConvoyController<N>& controller() const { return controller_; }
 
