@@ -141,3 +141,126 @@ TEST(Scenario, MoreWaypointsThanThePathHoldsAreRefused) {
 }
 
 }  // namespace
+
+// The fault keys (app/sim/README.md, "Scenario files"): link.burst, link.outages,
+// link.timeout_s, drop up to 1, leader_speed_profile, faults and check.
+TEST(Scenario, FaultKeysAreRead) {
+  const auto sc = parse_scenario(kGood + R"(link:
+  drop: 1.0
+  burst: {p_good_bad: 0.1, p_bad_good: 0.25, drop_bad: 0.9}
+  outages: [[2, 3], {truck: 2, from_s: 4, to_s: 5.5}]
+  timeout_s: 0.3
+leader_speed_profile: [[0, 4.0], [5, 4.0], [5.1, 0.0]]
+faults:
+  - {kind: stall, truck: 2, at_s: 3, for_s: 2}
+  - {kind: odometry_jump, truck: 3, at_s: 4, dx: 1.0, dy: -0.5}
+  - {kind: solver_divergence, truck: 1, at_s: 5, for_s: 1}
+check:
+  min_gap_m: 0.4
+  max_offset_m: 0.6
+  stops:
+    - {trucks: [1, 3], from_s: 5, by_s: 9, decel: 6, allowance_m: 2}
+    - {trucks: [2], from_s: 5, by_s: 9.5, allowance_m: 3}
+)",
+                                 "my.yaml");
+  EXPECT_DOUBLE_EQ(sc.link.drop, 1.0);
+  EXPECT_TRUE(sc.link.burst.enabled);
+  EXPECT_DOUBLE_EQ(sc.link.burst.p_good_bad, 0.1);
+  EXPECT_DOUBLE_EQ(sc.link.burst.p_bad_good, 0.25);
+  EXPECT_DOUBLE_EQ(sc.link.burst.drop_bad, 0.9);
+  ASSERT_EQ(sc.link.outages.size(), 2u);
+  EXPECT_EQ(sc.link.outages[0].truck, 0);  // every truck
+  EXPECT_DOUBLE_EQ(sc.link.outages[0].from_s, 2.0);
+  EXPECT_DOUBLE_EQ(sc.link.outages[0].to_s, 3.0);
+  EXPECT_EQ(sc.link.outages[1].truck, 2);
+  EXPECT_DOUBLE_EQ(sc.link.outages[1].to_s, 5.5);
+  ASSERT_TRUE(sc.neighbour_timeout_s.has_value());
+  EXPECT_DOUBLE_EQ(*sc.neighbour_timeout_s, 0.3);
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(sc, 2.0), 4.0);
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(sc, 6.0), 0.0);
+  ASSERT_EQ(sc.faults.size(), 3u);
+  using Kind = convoy::sim::Fault::Kind;
+  EXPECT_EQ(sc.faults[0].kind, Kind::kStall);
+  EXPECT_EQ(sc.faults[0].truck, 2);
+  EXPECT_TRUE(sc.faults[0].active(4.9));
+  EXPECT_FALSE(sc.faults[0].active(5.0));
+  EXPECT_EQ(sc.faults[1].kind, Kind::kOdometryJump);
+  EXPECT_DOUBLE_EQ(sc.faults[1].dy, -0.5);
+  EXPECT_TRUE(sc.faults[1].active(100.0));  // a jump stays
+  EXPECT_EQ(sc.faults[2].kind, Kind::kSolverDivergence);
+  ASSERT_TRUE(sc.check.has_value());
+  EXPECT_DOUBLE_EQ(sc.check->min_gap_m, 0.4);
+  EXPECT_DOUBLE_EQ(sc.check->max_offset_m, 0.6);
+  ASSERT_EQ(sc.check->stops.size(), 2u);
+  EXPECT_EQ(sc.check->stops[0].trucks, (std::vector<int>{1, 3}));
+  EXPECT_DOUBLE_EQ(sc.check->stops[0].decel, 6.0);
+  EXPECT_DOUBLE_EQ(sc.check->stops[1].decel, 0.0);  // the vehicle's limit
+  EXPECT_DOUBLE_EQ(sc.check->stops[1].by_s, 9.5);
+
+  // Without them: the link as before, no faults, no check, the truck file's timeout.
+  const auto plain = parse_scenario(kGood, "my.yaml");
+  EXPECT_FALSE(plain.link.burst.enabled);
+  EXPECT_TRUE(plain.link.outages.empty());
+  EXPECT_FALSE(plain.neighbour_timeout_s.has_value());
+  EXPECT_TRUE(plain.faults.empty());
+  EXPECT_FALSE(plain.check.has_value());
+}
+
+TEST(Scenario, FaultKeyErrorsNameFileLineAndKey) {
+  struct Case {
+    std::string text, expect;
+  };
+  const Case cases[] = {
+      {"link: {drop: 1.5}\n", "my.yaml:7: key 'link.drop' = 1.5 is out of range; allowed [0, 1]"},
+      {"link: {burst: {p_good_bad: 0.1, p_bad_good: 0.2}}\n", "my.yaml:7: missing key 'link.burst.drop_bad'"},
+      {"link: {burst: {p_good_bad: 2, p_bad_good: 0.2, drop_bad: 1}}\n",
+       "my.yaml:7: key 'link.burst.p_good_bad' = 2 is out of range; allowed [0, 1]"},
+      {"link: {burst: {p_good_bad: 0.1, p_bad_good: 0, drop_bad: 1}}\n", "key 'link.burst.p_bad_good' = 0 is out of range"},
+      {"link: {burst: {p_good_bad: 0.1, p_bad_good: 0.2, drop_bad: 1, drop_good: 0}}\n",
+       "unknown key 'link.burst.drop_good'"},
+      {"link: {burst: 0.3}\n", "my.yaml:7: key 'link.burst' must be a map"},
+      {"link: {outages: [[3, 2]]}\n", "my.yaml:7: key 'link.outages[0]' needs to_s > from_s"},
+      {"link: {outages: [[1, 2, 3]]}\n", "my.yaml:7: key 'link.outages[0]' must be [from_s, to_s] in seconds"},
+      {"link: {outages: [[20, 30]]}\n", "my.yaml:7: key 'link.outages[0]' starts at or after duration_s"},
+      {"link: {outages: [[1, nan]]}\n", "key 'link.outages[0][1]'"},
+      {"link: {outages: [{truck: 4, from_s: 1, to_s: 2}]}\n",
+       "my.yaml:7: key 'link.outages[0].truck' = 4 is out of range; allowed [1, 3]"},
+      {"link: {outages: [{truck: 2, from: 1, to_s: 2}]}\n", "unknown key 'link.outages[0].from'"},
+      {"link: {outages: 3}\n", "key 'link.outages' must be a list"},
+      {"link: {timeout_s: 0.01}\n", "my.yaml:7: key 'link.timeout_s' = 0.01 is out of range; allowed [0.05, 5] s"},
+      {"leader_speed_profile: [[2, 1.0], [1, 5.0]]\n", "my.yaml:7: key 'leader_speed_profile': times must increase"},
+      {"leader_speed_profile: [[2, 11.0]]\n", "key 'leader_speed_profile': speeds are allowed [0, 10] m/s"},
+      {"speed_profile: [[0, 1]]\nleader_speed_profile: [[0, 2]]\n",
+       "my.yaml:8: keys 'speed_profile' and 'leader_speed_profile' both given"},
+      {"faults: [{kind: meteor, truck: 2, at_s: 1}]\n",
+       "my.yaml:7: key 'faults[0].kind' = meteor is not a fault kind; allowed stall, odometry_jump, solver_divergence, brake"},
+      {"faults: [{kind: stall, at_s: 1, for_s: 1}]\n", "my.yaml:7: missing key 'faults[0].truck'"},
+      {"faults: [{kind: stall, truck: 4, at_s: 1, for_s: 1}]\n",
+       "my.yaml:7: key 'faults[0].truck' = 4 is out of range; allowed [1, 3]"},
+      {"faults: [{kind: stall, truck: 2, at_s: 11, for_s: 1}]\n",
+       "my.yaml:7: key 'faults[0].at_s' = 11 is out of range; allowed [0, 10] s"},
+      {"faults: [{kind: stall, truck: 2, at_s: 1}]\n", "missing key 'faults[0].for_s'"},
+      {"faults: [{kind: stall, truck: 2, at_s: 1, for_s: 1, dx: 1}]\n", "unknown key 'faults[0].dx'"},
+      {"faults: [{kind: odometry_jump, truck: 2, at_s: 1, dx: 1000}]\n",
+       "key 'faults[0].dx' = 1000 is out of range; allowed [-100, 100] m"},
+      {"faults: [{kind: solver_divergence, truck: 2, at_s: 1, for_s: 0}]\n", "key 'faults[0].for_s' = 0 is out of range"},
+      {"faults:\n  - kind: stall\n    truck: 2\n    truck: 3\n", "my.yaml:10: key 'faults[0].truck' given twice (first at line 9)"},
+      {"faults: {kind: stall}\n", "key 'faults' must be a list"},
+      {"check: {max_offset_m: 1}\n", "my.yaml:7: missing key 'check.min_gap_m'"},
+      {"check: {min_gap_m: -1}\n", "key 'check.min_gap_m' = -1 is out of range; allowed [0, 100] m"},
+      {"check: {min_gap_m: 1, gap: 2}\n", "unknown key 'check.gap'"},
+      {"check: {min_gap_m: 1, stops: [{trucks: [1], from_s: 5, by_s: 4, allowance_m: 1}]}\n",
+       "my.yaml:7: key 'check.stops[0].by_s' must be later than from_s"},
+      {"check: {min_gap_m: 1, stops: [{trucks: [5], from_s: 5, by_s: 6, allowance_m: 1}]}\n",
+       "key 'check.stops[0].trucks[0]' = 5 is out of range"},
+      {"check: {min_gap_m: 1, stops: [{trucks: [], from_s: 5, by_s: 6, allowance_m: 1}]}\n",
+       "key 'check.stops[0].trucks' must be a list of truck numbers"},
+      {"check: {min_gap_m: 1, stops: [{trucks: [1], from_s: 5, by_s: 6}]}\n", "missing key 'check.stops[0].allowance_m'"},
+      {"check: {min_gap_m: 1, stops: [{trucks: [1], from_s: 5, by_s: 6, allowance_m: 1, decel: 0}]}\n",
+       "key 'check.stops[0].decel' = 0 is out of range; allowed [0.1, 20] m/s^2"},
+  };
+  for (const Case& c : cases) {
+    const std::string e = error_of(kGood + c.text);
+    EXPECT_NE(e.find(c.expect), std::string::npos) << "scenario tail:\n" << c.text << "error: " << e;
+  }
+}

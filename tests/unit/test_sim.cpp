@@ -1,5 +1,7 @@
-// The lock-step simulator: determinism, and the convoy holding together.
+// The lock-step simulator: determinism, the convoy holding together, and the fault keys.
 #include <algorithm>
+#include <cmath>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -101,4 +103,144 @@ TEST(Simulator, LeaderReachesVehicleSpeedMaxAndNeverExceedsIt) {
     EXPECT_NEAR(lead.back().v, speed_max, 0.1) << "speed_max " << speed_max;
     EXPECT_LT(v_max, speed_max + 0.1) << "speed_max " << speed_max;
   }
+}
+
+// The fault keys of a scenario in the closed loop (app/sim/README.md, "Scenario files").
+namespace {
+
+const std::string kStraight = R"(name: faults
+duration_s: 20
+trucks: 3
+target_speed: 5.0
+path: {type: line, length: 400}
+path_known_to_followers: false
+start: {gap: 5.0}
+)";
+
+sim::RunResult run_text(const std::string& text, int record_inputs_of = 0) {
+  sim::RunOptions o;
+  o.record = true;
+  o.record_inputs_of = record_inputs_of;
+  return sim::run(sim::parse_scenario(text, "faults.yaml"), params(), o);
+}
+
+const sim::Sample& at(const sim::RunResult& r, int truck, double t) {
+  return r.series[static_cast<std::size_t>(truck - 1)][static_cast<std::size_t>(std::lround(t / 0.02)) - 1];
+}
+
+double gap(const sim::RunResult& r, int a, int b, double t) {
+  const auto &x = at(r, a, t), &y = at(r, b, t);
+  return std::hypot(x.px - y.px, x.py - y.py);
+}
+
+// Mean rear-axle distance between trucks a and b over [t0, t1].
+double mean_gap(const sim::RunResult& r, int a, int b, double t0, double t1) {
+  double sum = 0;
+  int n = 0;
+  for (double t = t0; t <= t1; t += 0.02, ++n) sum += gap(r, a, b, t);
+  return sum / n;
+}
+
+}  // namespace
+
+TEST(SimulatorFaults, LeaderSpeedProfileReachesTruckOneOnlyAndTheFollowersFollowWhatItDoes) {
+  const std::string text = kStraight + "leader_speed_profile: [[0, 5.0], [10, 5.0], [10.02, 0.0]]\n";
+  const sim::Scenario sc = sim::parse_scenario(text, "faults.yaml");
+  const sim::RunResult r1 = run_text(text, 1);
+  const sim::RunResult r2 = run_text(text, 2);
+  ASSERT_FALSE(r1.inputs.empty());
+  ASSERT_EQ(r1.inputs.size(), r2.inputs.size());
+  for (std::size_t k = 0; k < r1.inputs.size(); ++k) {
+    const double t = sim::seconds(r1.inputs[k].t_ns);
+    ASSERT_EQ(r1.inputs[k].mission_target_speed, sim::target_speed_at(sc, t)) << "truck 1, t = " << t;
+    ASSERT_EQ(r2.inputs[k].mission_target_speed, 0.0) << "truck 2 is given no mission speed, t = " << t;
+  }
+  // The followers drove and stopped behind the leader, from what they heard of it.
+  EXPECT_GT(at(r2, 3, 9.0).v, 4.0);
+  for (int truck = 1; truck <= 3; ++truck) EXPECT_LT(at(r2, truck, 19.0).v, sim::kStoppedSpeed) << truck;
+  EXPECT_EQ(r2.collisions, 0);
+  // The same as speed_profile: in both, only truck 1 reads it (followers never did).
+  std::string shared = text;
+  shared.replace(shared.find("leader_speed_profile"), 20, "speed_profile");
+  EXPECT_EQ(sim::to_json(run_text(shared), false).dump(), sim::to_json(run_text(text), false).dump());
+}
+
+TEST(SimulatorFaults, LinkTimeoutOverridesTheTrucksNeighbourTimeout) {
+  // A 0.3 s outage of every link: within the trucks' 0.5 s timeout nobody notices; with
+  // link.timeout_s 0.2 both followers and the leader lose their neighbours.
+  const std::string base = kStraight + "link: {outages: [[10, 10.3]]";
+  const sim::RunResult quiet = run_text(base + "}\n");
+  const sim::RunResult noticed = run_text(base + ", timeout_s: 0.2}\n");
+  const auto degraded = [](const sim::RunResult& r, int truck) {
+    for (const auto& s : r.series[static_cast<std::size_t>(truck - 1)]) {
+      if (s.t > 10.0 && s.t < 11.0 && s.mode == static_cast<int>(stack::RunMode::kDegraded)) return true;
+    }
+    return false;
+  };
+  for (int truck = 1; truck <= 3; ++truck) {
+    EXPECT_FALSE(degraded(quiet, truck)) << truck;
+    EXPECT_TRUE(degraded(noticed, truck)) << truck;
+  }
+  EXPECT_GT(quiet.link.outage, 0u);
+}
+
+TEST(SimulatorFaults, DropOneDeliversNothingSoNoFollowerEverStarts) {
+  const sim::RunResult r = run_text(kStraight + "link: {drop: 1.0}\n");
+  EXPECT_GT(r.link.sent, 0u);
+  EXPECT_EQ(r.link.dropped, r.link.sent);
+  for (const auto m : r.final_modes) EXPECT_EQ(m, stack::RunMode::kWaitNeighbours);
+  for (int truck = 1; truck <= 3; ++truck) EXPECT_LT(at(r, truck, 19.0).v, sim::kStoppedSpeed);
+}
+
+TEST(SimulatorFaults, AStalledTruckStopsCommandingItsVehicleBrakesOnTheTimeoutAndItsNeighboursStop) {
+  const sim::RunResult r = run_text(kStraight + "faults: [{kind: stall, truck: 2, at_s: 10, for_s: 4}]\n");
+  // Within the world's 1 s command timeout its vehicle drives on at its last setpoint...
+  EXPECT_GT(at(r, 2, 10.9).v, 4.0);
+  // ...then brakes at the vehicle's limit (6 m/s^2): from 5 m/s it stands within a second.
+  EXPECT_LT(at(r, 2, 12.2).v, sim::kStoppedSpeed);
+  // Its recorded command is frozen: it did not step.
+  EXPECT_DOUBLE_EQ(at(r, 2, 10.5).cmd_speed, at(r, 2, 13.5).cmd_speed);
+  // Its neighbours lost it and stopped too.
+  EXPECT_EQ(at(r, 1, 11.0).mode, static_cast<int>(stack::RunMode::kDegraded));
+  EXPECT_EQ(at(r, 3, 11.0).mode, static_cast<int>(stack::RunMode::kDegraded));
+  EXPECT_LT(at(r, 1, 13.9).v, sim::kStoppedSpeed);
+  EXPECT_LT(at(r, 3, 13.9).v, sim::kStoppedSpeed);
+  EXPECT_EQ(r.collisions, 0);
+  // After the stall it steps again and the convoy drives on.
+  EXPECT_GT(at(r, 3, 19.9).v, 1.0);
+  for (const auto m : r.final_modes) EXPECT_EQ(m, stack::RunMode::kConvoy);
+}
+
+TEST(SimulatorFaults, AnOdometryJumpMovesTheTruckByItAgainstItsNeighbours) {
+  const std::string jump = kStraight + "faults: [{kind: odometry_jump, truck: 2, at_s: 8, dx: 1.0}]\n";
+  const sim::RunResult r = run_text(jump);
+  const sim::RunResult clean = run_text(kStraight);
+  // Truck 2 believes it is 1 m further on: it falls back 1 m behind truck 1, and truck 3,
+  // keeping its distance to what truck 2 reports, closes in by 1 m.
+  EXPECT_NEAR(mean_gap(r, 1, 2, 15, 19) - mean_gap(clean, 1, 2, 15, 19), 1.0, 0.3);
+  EXPECT_NEAR(mean_gap(r, 2, 3, 15, 19) - mean_gap(clean, 2, 3, 15, 19), -1.0, 0.3);
+  // Before it, the runs are the same.
+  EXPECT_DOUBLE_EQ(gap(r, 1, 2, 7.9), gap(clean, 1, 2, 7.9));
+  EXPECT_EQ(r.collisions, 0);
+}
+
+TEST(SimulatorFaults, AnInjectedSolverDivergenceTakesTheFallbackAndLatchesSafeStop) {
+  const sim::RunResult clean = run_text(kStraight);
+  EXPECT_EQ(clean.fallbacks, 0);
+  const sim::RunResult r = run_text(kStraight + "faults: [{kind: solver_divergence, truck: 2, at_s: 10, for_s: 2}]\n");
+  // Every period a fallback until fallbacks_to_stop (25) latch SAFE_STOP.
+  EXPECT_EQ(r.fallbacks, stack::TruckParams{}.fallbacks_to_stop);
+  EXPECT_EQ(at(r, 2, 9.9).mode, static_cast<int>(stack::RunMode::kConvoy));
+  EXPECT_EQ(at(r, 2, 10.3).mode, static_cast<int>(stack::RunMode::kDegraded));  // falling back
+  EXPECT_EQ(at(r, 2, 11.0).mode, static_cast<int>(stack::RunMode::kSafeStop));
+  EXPECT_EQ(r.final_modes[1], stack::RunMode::kSafeStop);
+  EXPECT_LT(at(r, 2, 14.0).v, sim::kStoppedSpeed);
+  EXPECT_LT(at(r, 3, 16.0).v, sim::kStoppedSpeed);  // its follower stops behind it
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_EQ(r.nonfinite_commands, 0u);
+  // The base controller has no solver: nothing to inject, nothing happens.
+  sim::RunOptions o;
+  o.controller = sim::ControllerKind::kBase;
+  const auto sc = sim::parse_scenario(kStraight + "faults: [{kind: solver_divergence, truck: 2, at_s: 10, for_s: 2}]\n", "f.yaml");
+  EXPECT_EQ(sim::run(sc, params(), o).fallbacks, 0);
 }

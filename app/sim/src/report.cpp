@@ -26,6 +26,9 @@ nlohmann::ordered_json to_json(const RunResult& r, bool timing) {
   j["mean_speed"] = r.mean_speed;
   j["fallbacks"] = r.fallbacks;
   j["iterations_mean"] = r.iterations_mean;
+  j["nonfinite_commands"] = r.nonfinite_commands;
+  j["messages_sent"] = r.link.sent;
+  j["messages_lost"] = r.link.dropped + r.link.outage;
   j["solve_us_p50"] = timing ? nlohmann::ordered_json(r.solve_us_p50) : nlohmann::ordered_json(nullptr);
   j["solve_us_p99"] = timing ? nlohmann::ordered_json(r.solve_us_p99) : nlohmann::ordered_json(nullptr);
   j["wall_seconds"] = timing ? nlohmann::ordered_json(r.wall_seconds) : nlohmann::ordered_json(nullptr);

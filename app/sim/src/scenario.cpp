@@ -75,11 +75,115 @@ world::Ground ground_kind(const MapView& r, const std::string& s, const YAML::No
   r.fail(at, "ground kind '" + s + "' is unknown; allowed puddle, carpet, stones, broken_floor");
 }
 
+// A speed profile: [[t, v], ...], times increasing, speeds within [0, 10] m/s.
+std::vector<std::pair<double, double>> read_profile(const MapView& r, const char* name) {
+  std::vector<std::pair<double, double>> out;
+  for (const auto& pt : r.tuples(name, 2, {0, 3600}, "a list of [t_s, v_mps] points")) {
+    if (pt[1] > 10.0) r.fail(r.get(name), "key '" + r.key(name) + "': speeds are allowed [0, 10] m/s");
+    if (!out.empty() && pt[0] <= out.back().first) r.fail(r.get(name), "key '" + r.key(name) + "': times must increase");
+    out.emplace_back(pt[0], pt[1]);
+  }
+  return out;
+}
+
+// link.outages: each element [t0, t1] (every truck) or {truck, from_s, to_s} (one truck's radio).
+void read_outages(const MapView& l, double duration_s, int trucks, std::vector<world::Outage>& out) {
+  const config::yaml::Document& doc = l.doc();
+  const YAML::Node list = l.get("outages");
+  const std::string key = l.key("outages");
+  if (!list.IsSequence()) l.fail(list, "key '" + key + "' must be a list of [from_s, to_s] or {truck, from_s, to_s}");
+  const Range time{0, 3600, "s"};
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const YAML::Node e = list[i];
+    const std::string ek = config::yaml::element_key(key, i);
+    world::Outage o;
+    if (e.IsSequence()) {
+      if (e.size() != 2) l.fail(e, "key '" + ek + "' must be [from_s, to_s] in seconds");
+      o.from_s = doc.number(e[0], ek + "[0]", time);
+      o.to_s = doc.number(e[1], ek + "[1]", time);
+    } else {
+      const MapView m(doc, e, ek);
+      m.allow_only({"truck", "from_s", "to_s"});
+      o.truck = m.integer("truck", 1, trucks);
+      o.from_s = m.number("from_s", time);
+      o.to_s = m.number("to_s", time);
+    }
+    if (o.to_s <= o.from_s) l.fail(e, "key '" + ek + "' needs to_s > from_s");
+    if (o.from_s >= duration_s) l.fail(e, "key '" + ek + "' starts at or after duration_s");
+    out.push_back(o);
+  }
+}
+
+// faults: [{kind: stall|odometry_jump|solver_divergence|brake, truck, at_s, ...}].
+void read_faults(const MapView& r, const Scenario& s, std::vector<Fault>& out) {
+  const config::yaml::Document& doc = r.doc();
+  const YAML::Node list = r.get("faults");
+  if (!list.IsSequence()) r.fail(list, "key 'faults' must be a list of {kind, truck, at_s, ...}");
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const MapView f(doc, list[i], config::yaml::element_key("faults", i));
+    const std::string kind = f.text("kind");
+    Fault x;
+    if (kind == "stall") {
+      f.allow_only({"kind", "truck", "at_s", "for_s"});
+      x.kind = Fault::Kind::kStall;
+    } else if (kind == "odometry_jump") {
+      f.allow_only({"kind", "truck", "at_s", "dx", "dy"});
+      x.kind = Fault::Kind::kOdometryJump;
+      x.dx = f.number_or("dx", 0.0, {-100, 100, "m"});
+      x.dy = f.number_or("dy", 0.0, {-100, 100, "m"});
+    } else if (kind == "solver_divergence") {
+      f.allow_only({"kind", "truck", "at_s", "for_s"});
+      x.kind = Fault::Kind::kSolverDivergence;
+    } else if (kind == "brake") {
+      f.allow_only({"kind", "truck", "at_s", "for_s"});
+      x.kind = Fault::Kind::kBrake;
+    } else {
+      f.fail(f.get("kind"), "key '" + f.key("kind") + "' = " + kind +
+                                " is not a fault kind; allowed stall, odometry_jump, solver_divergence, brake");
+    }
+    x.truck = f.integer("truck", 1, s.trucks);
+    x.at_s = f.number("at_s", {0, s.duration_s, "s"});
+    if (x.kind != Fault::Kind::kOdometryJump) x.for_s = f.number("for_s", {0.02, 3600, "s"});
+    out.push_back(x);
+  }
+}
+
+// check: what `convoy-sim faults` requires of the run.
+Check read_check(const MapView& c, const Scenario& s) {
+  c.allow_only({"min_gap_m", "max_offset_m", "stops"});
+  Check k;
+  k.min_gap_m = c.number("min_gap_m", {0, 100, "m"});
+  k.max_offset_m = c.number_or("max_offset_m", -1.0, {0, 100, "m"});
+  if (c.has("stops")) {
+    const YAML::Node list = c.get("stops");
+    if (!list.IsSequence()) c.fail(list, "key 'check.stops' must be a list of {trucks, from_s, by_s, decel?, allowance_m}");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const MapView st(c.doc(), list[i], config::yaml::element_key("check.stops", i));
+      st.allow_only({"trucks", "from_s", "by_s", "decel", "allowance_m"});
+      StopCheck sc;
+      const YAML::Node t = st.get("trucks");
+      if (!t.IsSequence() || t.size() == 0) st.fail(t, "key '" + st.key("trucks") + "' must be a list of truck numbers");
+      for (std::size_t j = 0; j < t.size(); ++j) {
+        sc.trucks.push_back(static_cast<int>(c.doc().number(t[j], config::yaml::element_key(st.key("trucks"), j),
+                                                            {1, static_cast<double>(s.trucks), "", true})));
+      }
+      sc.from_s = st.number("from_s", {0, s.duration_s, "s"});
+      sc.by_s = st.number("by_s", {0, s.duration_s, "s"});
+      if (sc.by_s <= sc.from_s) st.fail(st.get("by_s"), "key '" + st.key("by_s") + "' must be later than from_s");
+      sc.decel = st.number_or("decel", 0.0, {0.1, 20, "m/s^2"});
+      sc.allowance_m = st.number("allowance_m", {0, 1000, "m"});
+      k.stops.push_back(sc);
+    }
+  }
+  return k;
+}
+
 Scenario read_scenario(const config::yaml::Document& doc) {
   if (!doc.root().IsMap()) doc.fail("a scenario must be a map (see app/sim/README.md, 'Scenario files')");
   const MapView r(doc, doc.root(), "");
   r.allow_only({"name", "description", "duration_s", "trucks", "target_speed", "path", "path_known_to_followers",
-                "start", "leader_hold_s", "speed_caps", "obstacles", "ground", "link", "speed_profile"});
+                "start", "leader_hold_s", "speed_caps", "obstacles", "ground", "link", "speed_profile",
+                "leader_speed_profile", "faults", "check"});
   Scenario s;
   s.file = doc.source();
   s.name = r.text("name");
@@ -88,12 +192,11 @@ Scenario read_scenario(const config::yaml::Document& doc) {
   s.trucks = r.integer("trucks", 1, 100);
   s.target_speed = r.number("target_speed", {0, 10, "m/s"});
   s.path = parse_path(r.map("path"));
-  for (const auto& pt : r.tuples("speed_profile", 2, {0, 3600}, "a list of [t_s, v_mps] points")) {
-    if (pt[1] > 10.0) r.fail(r.get("speed_profile"), "key 'speed_profile': speeds are allowed [0, 10] m/s");
-    if (!s.speed_profile.empty() && pt[0] <= s.speed_profile.back().first) {
-      r.fail(r.get("speed_profile"), "key 'speed_profile': times must increase");
-    }
-    s.speed_profile.emplace_back(pt[0], pt[1]);
+  s.speed_profile = read_profile(r, "speed_profile");
+  s.leader_speed_profile = read_profile(r, "leader_speed_profile");
+  if (!s.speed_profile.empty() && !s.leader_speed_profile.empty()) {
+    r.fail(r.get("leader_speed_profile"),
+           "keys 'speed_profile' and 'leader_speed_profile' both given; both set the first truck's target speed, give one");
   }
   s.path_known_to_followers = r.boolean_or("path_known_to_followers", true);
   s.leader_hold_s = r.number_or("leader_hold_s", 0.0, {0, 3600, "s"});
@@ -138,11 +241,24 @@ Scenario read_scenario(const config::yaml::Document& doc) {
   }
   if (r.has("link")) {
     const MapView l = r.map("link");
-    l.allow_only({"rate_hz", "latency_s", "drop"});
+    l.allow_only({"rate_hz", "latency_s", "drop", "burst", "outages", "timeout_s"});
     s.link.rate_hz = l.number_or("rate_hz", s.link.rate_hz, {1, 1000, "Hz"});
     s.link.latency_s = l.number_or("latency_s", s.link.latency_s, {0, 2, "s"});
-    s.link.drop = l.number_or("drop", s.link.drop, {0, 0.9, ""});
+    s.link.drop = l.number_or("drop", s.link.drop, {0, 1, ""});
+    if (l.has("burst")) {
+      const MapView b = l.map("burst");
+      b.allow_only({"p_good_bad", "p_bad_good", "drop_bad"});
+      s.link.burst.enabled = true;
+      s.link.burst.p_good_bad = b.number("p_good_bad", {0, 1, ""});
+      s.link.burst.p_bad_good = b.number("p_bad_good", {1e-6, 1, ""});
+      s.link.burst.drop_bad = b.number("drop_bad", {0, 1, ""});
+    }
+    if (l.has("outages")) read_outages(l, s.duration_s, s.trucks, s.link.outages);
+    // The truck file's own range for runtime.neighbour_timeout_s.
+    if (l.has("timeout_s")) s.neighbour_timeout_s = l.number("timeout_s", {0.05, 5, "s"});
   }
+  if (r.has("faults")) read_faults(r, s, s.faults);
+  if (r.has("check")) s.check = read_check(r.map("check"), s);
   return s;
 }
 
@@ -159,8 +275,18 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   }
 }
 
+const char* to_string(Fault::Kind k) {
+  switch (k) {
+    case Fault::Kind::kStall: return "stall";
+    case Fault::Kind::kOdometryJump: return "odometry_jump";
+    case Fault::Kind::kSolverDivergence: return "solver_divergence";
+    case Fault::Kind::kBrake: return "brake";
+  }
+  return "unknown";
+}
+
 double target_speed_at(const Scenario& s, double t) {
-  const auto& p = s.speed_profile;
+  const auto& p = s.leader_speed_profile.empty() ? s.speed_profile : s.leader_speed_profile;
   if (p.empty()) return s.target_speed;
   if (t <= p.front().first) return p.front().second;
   for (std::size_t i = 1; i < p.size(); ++i) {

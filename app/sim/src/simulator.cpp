@@ -84,7 +84,9 @@ class Run {
     for (int k = 0; k < steps; ++k) {
       const std::int64_t t_ns = k * period_ns_;
       const double v_now = opt_.speed >= 0.0 ? v_t_ : target_speed_at(sc_, seconds(t_ns));
-      for (int i = 0; i < L_; ++i) step_truck(i, t_ns, v_now);
+      for (int i = 0; i < L_; ++i) {
+        if (!stalled(i, seconds(t_ns))) step_truck(i, t_ns, v_now);
+      }
       world_.advance(dt_);
       link_.deliver(world_.time());
       measure(seconds(t_ns) + dt_, sp_.controller.gains.k_min_gap + sp_.controller.gains.lambda1 * v_now);
@@ -120,9 +122,43 @@ class Run {
     for (int i = 0; i < L_; ++i) {
       const bool knows_path = i == 0 || sc_.path_known_to_followers;
       stack::TruckParams tr = sp_.truck;
+      if (sc_.neighbour_timeout_s) tr.neighbour_timeout_s = *sc_.neighbour_timeout_s;  // link.timeout_s
       tr.index = i + 1;
       tr.convoy_size = L_;
       trucks_.emplace_back(tr, sp_.controller, make_stack(sp_, stp, opt_.controller, knows_path ? mission_.get() : nullptr));
+    }
+  }
+
+  // A stalled truck (fault `stall`) neither steps nor commands nor publishes this period:
+  // a SIGSTOPped convoyd. Its vehicle drives on until the world's command timeout.
+  bool stalled(int i, double t) const {
+    for (const Fault& f : sc_.faults) {
+      if (f.kind == Fault::Kind::kStall && f.truck == i + 1 && f.active(t)) return true;
+    }
+    return false;
+  }
+
+  // Fault `brake`: the vehicle is told speed 0, whatever the truck commands.
+  bool braked(int i, double t) const {
+    for (const Fault& f : sc_.faults) {
+      if (f.kind == Fault::Kind::kBrake && f.truck == i + 1 && f.active(t)) return true;
+    }
+    return false;
+  }
+
+  // The faults that change what truck i is given or how it solves this period.
+  void inject(int i, double t, HostSample& hs) {
+    for (const Fault& f : sc_.faults) {
+      if (f.truck != i + 1) continue;
+      if (f.kind == Fault::Kind::kOdometryJump && f.active(t)) {
+        hs.odom.px += f.dx;
+        hs.odom.py += f.dy;
+      }
+      if (f.kind == Fault::Kind::kSolverDivergence) {
+        // One period at a time, so the window ends when it ends, whether or not the truck
+        // solved in each of its periods.
+        (void)trucks_[static_cast<std::size_t>(i)].inject_solver_divergence(f.active(t) ? 1 : 0);
+      }
     }
   }
 
@@ -136,7 +172,10 @@ class Run {
     hs.motor = world_.motor(i);
     if (i > 0) hs.lead = heard(link_, i, i - 1);
     if (i + 1 < L_) hs.follow = heard(link_, i, i + 1);
-    hs.mission_target_speed = v_now;
+    // The mission's v_t goes to the first truck only, as convoyd's control task gives it;
+    // followers take theirs from their lead's messages (stack::Truck).
+    hs.mission_target_speed = i == 0 ? v_now : 0.0;
+    inject(i, seconds(t_ns), hs);
     const auto t0 = std::chrono::steady_clock::now();
     const stack::TruckOutputs out = trucks_[u].step(truck_inputs(hs));
     const auto t1 = std::chrono::steady_clock::now();
@@ -148,7 +187,9 @@ class Run {
     r_.fallbacks += out.stack.mode == stack::Mode::kFallback;
     iterations_sum_ += out.stack.iterations;
     hal::ActuatorCommand cmd = out.cmd;
+    if (!std::isfinite(cmd.speed) || !std::isfinite(cmd.steer)) ++nonfinite_at_world_;
     if (i == 0 && seconds(t_ns) < sc_.leader_hold_s) cmd.speed = 0.0;  // held in place (stuck)
+    if (braked(i, seconds(t_ns))) cmd.speed = 0.0;
     world_.command(i, {cmd.speed, cmd.steer});
     last_cmd_[u] = cmd;
     last_mode_[u] = static_cast<int>(out.mode);
@@ -209,6 +250,9 @@ class Run {
     r.solve_us_p50 = percentile(solve_us_, 0.50);
     r.solve_us_p99 = percentile(solve_us_, 0.99);
     for (const auto& tr : trucks_) r.final_modes.push_back(tr.mode());
+    r.nonfinite_commands = nonfinite_at_world_;
+    for (const auto& tr : trucks_) r.nonfinite_commands += tr.counters().nonfinite_commands;
+    r.link = link_.counters();
   }
 
   const Scenario& sc_;
@@ -229,6 +273,7 @@ class Run {
   long em1_n_ = 0, em2_n_ = 0, speed_n_ = 0;
   double last_unsettled_ = 0.0;
   double iterations_sum_ = 0.0;
+  std::uint64_t nonfinite_at_world_ = 0;
 };
 
 }  // namespace

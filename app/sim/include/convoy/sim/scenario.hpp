@@ -1,6 +1,7 @@
 #pragma once
 // Scenario files (config/scenarios/*.yaml): one environment of the paper's evaluation,
 // or any environment a user writes in the same format (app/sim/README.md, "Scenario files").
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -23,6 +24,42 @@ struct SpeedCap {
   double max_speed = 0; // [m/s]
 };
 
+// A fault a scenario injects into one truck (1-based), from at_s (app/sim/README.md,
+// "Scenario files", `faults`).
+struct Fault {
+  enum class Kind {
+    kStall,             // truck stops stepping and publishing for for_s (a SIGSTOPped convoyd);
+                        // its vehicle brakes once the world's command timeout runs out
+    kOdometryJump,      // its odometry reads (dx, dy) off the truth from at_s on
+    kSolverDivergence,  // its convoy solver reports divergence for for_s
+    kBrake,             // its vehicle is told speed 0 for for_s whatever the truck commands (an
+                        // emergency brake: the world brakes at decel_max), as leader_hold_s
+  };
+  Kind kind = Kind::kStall;
+  int truck = 1;
+  double at_s = 0.0;   // [s]
+  double for_s = 0.0;  // [s] stall, solver_divergence, brake
+  double dx = 0.0, dy = 0.0;  // [m] odometry_jump
+  [[nodiscard]] bool active(double t) const { return t >= at_s && (kind == Kind::kOdometryJump || t < at_s + for_s); }
+};
+[[nodiscard]] const char* to_string(Fault::Kind k);
+
+// What `convoy-sim faults` requires of a run (the scenario's `check:`). `convoy-sim run`
+// reads it and does not apply it.
+struct StopCheck {
+  std::vector<int> trucks;   // 1-based: the trucks that must stop
+  double from_s = 0.0;       // the stop is demanded from here [s]
+  double by_s = 0.0;         // ...and every one stands (below kStoppedSpeed) by then [s]
+  double decel = 0.0;        // [m/s^2] the deceleration the distance is measured against; 0: the vehicle's |accel_min|
+  double allowance_m = 0.0;  // [m] stated allowance on top of v0^2 / (2 decel)
+};
+struct Check {
+  double min_gap_m = 0.0;      // the smallest footprint gap must stay above this [m]
+  double max_offset_m = -1.0;  // < 0: not checked; else every truck stays this close to the path [m]
+  std::vector<StopCheck> stops;
+};
+inline constexpr double kStoppedSpeed = 0.05;  // [m/s] a truck below this stands
+
 struct Scenario {
   std::string name;
   std::string file;
@@ -33,6 +70,10 @@ struct Scenario {
   // Optional (t [s], v [m/s]) points, linear in between, held before the first and after
   // the last: the convoy's target speed over time. Empty: target_speed throughout.
   std::vector<std::pair<double, double>> speed_profile;
+  // Likewise, named for what it does: the first truck's target speed. Followers take theirs
+  // from their lead's messages in either case (stack::Truck); the two keys together are
+  // refused. target_speed_at() returns whichever is given.
+  std::vector<std::pair<double, double>> leader_speed_profile;
   control::PathSpec path;
   bool path_known_to_followers = true;
   double start_gap = 6.0;           // along the path between consecutive trucks [m]
@@ -44,9 +85,14 @@ struct Scenario {
   std::vector<world::Circle> columns;
   std::vector<world::GroundZone> ground;
   world::LinkParams link;
+  // link.timeout_s: the neighbour timeout every simulated truck runs, overriding the truck
+  // file's runtime.neighbour_timeout_s for this scenario. Empty: the truck file's.
+  std::optional<double> neighbour_timeout_s;
+  std::vector<Fault> faults;
+  std::optional<Check> check;
 };
 
-// The target speed at time t (the profile if there is one, else target_speed).
+// The first truck's target speed at time t (the profile if there is one, else target_speed).
 [[nodiscard]] double target_speed_at(const Scenario& s, double t);
 
 // Reads and validates a scenario. Errors name the file, the line, the key and the

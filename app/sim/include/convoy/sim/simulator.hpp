@@ -51,6 +51,11 @@ struct RunResult {
   int fallbacks = 0;            // periods a truck commanded its fallback
   double iterations_mean = 0.0; // solver iterations per truck and period
   double wall_seconds = 0.0;
+  // Commands that were not finite, over every truck and period: the trucks' own count of
+  // non-finite commands they turned into a stop (stack::TruckCounters), plus any that
+  // reached the simulator (none should).
+  std::uint64_t nonfinite_commands = 0;
+  world::LinkCounters link;  // copies sent and lost on the radio link
   std::vector<std::vector<Sample>> series;  // [truck][tick], with RunOptions::record
   std::vector<HostSample> inputs;           // with RunOptions::record_inputs_of
   std::vector<hal::ActuatorCommand> commands;  // that truck's command per period, likewise
