@@ -77,6 +77,7 @@ convoy_test(test_channels LABELS unit SOURCES unit/test_channels.cpp LIBS convoy
 convoy_test(test_thread_sched LABELS unit SOURCES unit/test_thread_sched.cpp LIBS convoy::runtime Threads::Threads)
 convoy_test(test_histogram LABELS unit SOURCES unit/test_histogram.cpp LIBS convoy::runtime)
 convoy_test(test_mode_machine LABELS unit SOURCES unit/test_mode_machine.cpp LIBS convoy::stack)
+convoy_test(test_stale_neighbours LABELS unit SOURCES unit/test_stale_neighbours.cpp LIBS convoy::stack)
 convoy_test(test_stall_guard LABELS unit SOURCES unit/test_stall_guard.cpp LIBS convoy::runtime convoy::stack)
 # One truck, three hosts: the simulator's and convoyd's control task give identical commands.
 convoy_test(test_hosts LABELS hosts SOURCES unit/test_hosts.cpp LIBS convoy_convoyd convoy::sim)

@@ -54,7 +54,8 @@ TEST(NonFinite, EveryStateFieldOfEveryTruck) {
   const ControllerParams p = params();
   for (double bad : {kNan, kInfty, -kInfty}) {
     for (int who = 0; who < 3; ++who) {
-      for (int field = 0; field < kNx + 1; ++field) {
+      for (int field = 0; field < kNx + 2; ++field) {
+        if (who == 0 && field == kNx + 1) continue;  // the ego has no held acceleration
         auto c = std::make_unique<ConvoyController<N>>(p);
         ASSERT_TRUE(c->solve(*path, nominal()).u_from_solver);
         const Control good_u = c->solver().first_control();
@@ -64,8 +65,10 @@ TEST(NonFinite, EveryStateFieldOfEveryTruck) {
           (*x)(field) = bad;
         } else if (who == 0) {
           in.target_speed = bad;
-        } else {
+        } else if (field == kNx) {
           (who == 1 ? in.lead->steer : in.follow->steer) = bad;
+        } else {
+          (who == 1 ? in.lead->accel : in.follow->accel) = bad;  // the stale lead's braking
         }
         const ControllerOutput out = c->solve(*path, in);
         EXPECT_EQ(out.references, ReferenceStatus::kInvalidInput) << who << "/" << field;

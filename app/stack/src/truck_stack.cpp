@@ -23,8 +23,8 @@ TruckStack<N>::TruckStack(const StackParams& p, const control::Path* path)
     : params_(p), path_(path, p.breadcrumb_spacing_m), controller_(p.controller) {}
 
 template <int N>
-std::optional<control::NeighbourState> TruckStack<N>::predicted(const std::optional<NeighbourState>& r,
-                                                               double t) const {
+std::optional<control::NeighbourState> TruckStack<N>::predicted(const std::optional<NeighbourState>& r, double t,
+                                                               bool is_lead) const {
   if (!r) return std::nullopt;
   const double age = t - r->t_sample;
   control::NeighbourState n;
@@ -33,11 +33,28 @@ std::optional<control::NeighbourState> TruckStack<N>::predicted(const std::optio
   if (!control::all_finite(n.x) || !std::isfinite(n.steer)) {
     return n;  // handed on: the controller reports invalid input and brakes
   }
-  // Bring the report to now: hold its speed and steering over its age.
-  if (age > 1e-6) {
-    n.x = control::BicycleKinematics<double>::step(n.x, Control(0.0, n.steer), age,
-                                                   params_.controller.vehicle.wheelbase_m);
+  const double wheelbase = params_.controller.vehicle.wheelbase_m;
+  if (!(age > params_.stale_after_s)) {
+    // Bring the report to now: hold its speed and steering over its age.
+    if (age > 1e-6) n.x = control::BicycleKinematics<double>::step(n.x, Control(0.0, n.steer), age, wheelbase);
+    return n;
   }
+  // A stale report (StackParams::stale_after_s): not held as it was. Its steering angle is
+  // dropped, here and in the controller's horizon, so the prediction goes straight on
+  // instead of round the circle that angle draws; and a lead is taken to have braked at
+  // the deceleration limit from the moment its report went stale.
+  n.steer = 0.0;
+  n.x = control::BicycleKinematics<double>::step(n.x, Control(0.0, 0.0), params_.stale_after_s, wheelbase);
+  double rest = age - params_.stale_after_s;
+  if (is_lead) {
+    const double decel = -params_.controller.vehicle.accel_min;
+    const double braking = std::min(rest, std::max(0.0, n.x(control::kV)) / decel);
+    if (braking > 1e-6) n.x = control::BicycleKinematics<double>::step(n.x, Control(-decel, 0.0), braking, wheelbase);
+    rest -= braking;
+    if (rest > 1e-6) n.x(control::kV) = 0.0;  // it stands
+    n.accel = -decel;  // ...and goes on braking over the controller's horizon
+  }
+  if (rest > 1e-6) n.x = control::BicycleKinematics<double>::step(n.x, Control(0.0, 0.0), rest, wheelbase);
   return n;
 }
 
@@ -50,8 +67,8 @@ StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
   ci.ego = ego;
   ci.ego_s_hint = ego_s_;
   ci.target_speed = std::min(in.target_speed, params_.controller.vehicle.speed_max);
-  ci.lead = predicted(in.lead, t);
-  ci.follow = predicted(in.follow, t);
+  ci.lead = predicted(in.lead, t, true);
+  ci.follow = predicted(in.follow, t, false);
 
   path_.update(ego.head<2>(), in.lead);
   const control::Path& path = path_.path();

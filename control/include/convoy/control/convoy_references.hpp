@@ -6,7 +6,9 @@
 //  * x_ref(i-1,i): predicted lead positions moved d_ref back along the path;
 //  * x_ref(i,i+1): predicted follower positions moved d_ref forward along the path;
 //  * neighbour predictions: open-loop rollouts of the same model from the neighbour's
-//    current state, holding its current speed (accel 0) and steering;
+//    current state, holding its current speed (accel 0) and steering; not in the paper:
+//    a neighbour given a negative NeighbourState::accel (app/stack's stale lead) is
+//    rolled out braking at it down to a standstill;
 //  * d_ref = lambda1 v_t + lambda2 (v_rear - v_front) + K for each pair, not below K;
 //  * w_{i,j} from the current Euclidean distance, multiplying Q_lead and Q_follow;
 //  * not in the paper: a lead's reference at most pull_max ahead of x_traj; x_traj at
@@ -28,6 +30,9 @@ struct NeighbourState {
   State x = State::Zero();  // (px, py, yaw, v), world frame
   double steer = 0.0;       // current steering angle [rad]
   double s_hint = kNaN;      // its arc length on the path if it sent one [m], else NaN
+  // The acceleration its prediction holds [m/s^2]: 0 (the paper's: its current speed),
+  // or negative for a neighbour taken to be braking, held until it stands.
+  double accel = 0.0;
 };
 
 struct ConvoyGains {
@@ -103,7 +108,7 @@ struct ConvoyReferences {
 
 namespace detail {
 inline bool finite_neighbour(const std::optional<NeighbourState>& n) {
-  return !n || (n->x.allFinite() && std::isfinite(n->steer));
+  return !n || (n->x.allFinite() && std::isfinite(n->steer) && std::isfinite(n->accel));
 }
 inline State path_state(const Path& path, double s, double v, double yaw_near) {
   const Vec2 p = path.point_at(s);
@@ -148,7 +153,7 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
   auto neighbour = [&](const NeighbourState& n, double d_ref, double sign,
                        std::array<State, N + 1>& pred, std::array<double, N + 1>& pred_s,
                        std::array<State, N + 1>& ref) {
-    const Control hold(0.0, n.steer);
+    const Control hold(n.accel, n.steer);
     double s_hint = std::isfinite(n.s_hint) ? n.s_hint : ego_proj.s - sign * d_ref;
     double yaw_ref = in.ego(kYaw);
     pred[0] = n.x;
@@ -156,7 +161,11 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
     // window of a few steps' travel is enough (and keeps the cost O(N), not O(N window)).
     const double chained_win = std::min(win, 1.0 + 3.0 * std::abs(n.x(kV)) * dt);
     for (int k = 0; k <= N; ++k) {
-      if (k > 0) pred[k] = model.step(pred[k - 1], hold);
+      if (k > 0) {
+        // Braking ends at a standstill: never more than the speed left in one step.
+        const Control u = hold(kAccel) < 0.0 ? Control(std::max(hold(kAccel), -std::max(0.0, pred[k - 1](kV)) / dt), hold(kSteer)) : hold;
+        pred[k] = model.step(pred[k - 1], u);
+      }
       const PathProjection pp = path.project(pred[k].template head<2>(), s_hint, k == 0 ? win : chained_win);
       pred_s[k] = pp.valid ? pp.s : s_hint;
       s_hint = pred_s[k];

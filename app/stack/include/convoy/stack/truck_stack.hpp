@@ -41,6 +41,16 @@ struct StackParams {
   // Look-ahead into the plan for the setpoints, compensating the actuators' lag [s].
   double speed_lead_s = 0.12;
   double steer_lead_s = 0.04;
+  // A neighbour's report older than this is stale [s]: five control periods, four
+  // messages lost in a row at the link's 50 Hz (or a latency that long). A fresh report
+  // is brought to now holding its speed and steering, and the controller's horizon holds
+  // them too (the paper's prediction). A stale one is not trusted that far: its steering
+  // is dropped (held over a long age it draws a circle the truck is not driving, and at
+  // 90 % loss that fed a lateral oscillation back and forth between the trucks until they
+  // left the road), and a lead is taken to have braked at the deceleration limit since
+  // its report went stale, the worst a follower must be ready for. Up to this age
+  // nothing changes, so a link that delivers (the paper's environments) runs as before.
+  double stale_after_s = 0.1;
   // v_t and the speed setpoint are capped at controller.vehicle.speed_max.
 };
 
@@ -77,7 +87,7 @@ class TruckStack {
   [[nodiscard]] const control::ConvoyController<N>& controller() const { return controller_; }
 
  private:
-  std::optional<control::NeighbourState> predicted(const std::optional<NeighbourState>& r, double t) const;
+  std::optional<control::NeighbourState> predicted(const std::optional<NeighbourState>& r, double t, bool is_lead) const;
 
   StackParams params_;
   ConvoyPath path_;
