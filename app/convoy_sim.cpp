@@ -3,9 +3,12 @@
 //   convoy-sim run SCENARIO.yaml [--controller convoy|base] [--trucks L] [--seed S]
 //                  [--speed V] [--out DIR] [--json] [--no-timing] [--config FILE]
 //   convoy-sim table [--json] [--out DIR] [--seed S] [--no-timing] [--config FILE]
-//   (both also take --truck-config FILE: the truck policy, config/truck.yaml by default)
+//   convoy-sim faults [--json] [--seed S] [--no-timing] [--scenarios DIR]
+//   (all also take --config FILE and --truck-config FILE: the truck policy,
+//   config/truck.yaml by default)
 //
-// Exit codes: 0 ok, 2 bad input (scenario, config, options), 1 anything else.
+// Exit codes: 0 ok (faults: every row passed), 1 a fault row failed, 2 bad input
+// (scenario, config, options).
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -17,6 +20,7 @@
 #include "convoy/runtime/cli_checks.hpp"
 
 #include "convoy/config/controller_config.hpp"
+#include "convoy/sim/faults.hpp"
 #include "convoy/sim/report.hpp"
 #include "convoy/sim/scenario.hpp"
 #include "convoy/sim/simulator.hpp"
@@ -132,6 +136,43 @@ void run_table(const std::string& scen_dir, const RunArgs& a, const sim::SimPara
   }
 }
 
+// The fault campaign: each scenario of the folder, run and checked. True when every row passed.
+bool run_faults(const std::string& dir, const RunArgs& a, const sim::SimParams& params) {
+  // Every file is read before the first run, so a bad one is exit code 2 at once.
+  std::vector<sim::Scenario> scenarios;
+  for (const std::string& f : sim::fault_scenario_files(dir)) {
+    scenarios.push_back(sim::load_scenario(f));
+    if (!scenarios.back().check) {
+      throw sim::ScenarioError(f + ": no 'check' section; a fault scenario states what it must pass");
+    }
+  }
+  nlohmann::ordered_json all = nlohmann::ordered_json::array();
+  bool all_pass = true;
+  std::vector<std::string> lines;
+  lines.push_back("| Scenario | Injects | Pass criterion | Measured | Result |");
+  lines.push_back("|---|---|---|---|---|");
+  for (const sim::Scenario& sc : scenarios) {
+    sim::RunOptions o;
+    o.seed = a.seed;
+    o.record = true;  // the stop and path checks read the ground-truth series
+    const sim::RunResult r = sim::run(sc, params, o);
+    const sim::CheckResult c = sim::evaluate(sc, r, -params.controller.vehicle.accel_min);
+    all_pass = all_pass && c.pass;
+    nlohmann::ordered_json j = sim::to_json(c);
+    j["run"] = sim::to_json(r, !a.no_timing);
+    all.push_back(j);
+    std::string result = c.pass ? "PASS" : "FAIL";
+    for (const auto& f : c.failures) result += "; " + f;
+    lines.push_back("| " + c.name + " | " + c.injects + " | " + c.criterion + " | " + c.figure + " | " + result + " |");
+  }
+  if (a.json) {
+    std::cout << all.dump() << "\n";
+  } else {
+    for (const auto& l : lines) std::printf("%s\n", l.c_str());
+  }
+  return all_pass;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -162,6 +203,13 @@ int main(int argc, char** argv) {
   table->add_option("--out", args.out_dir, "write each run's CSV and pictures under DIR/<scenario>-<controller>/");
   table->add_option("--seed", args.seed, "random seed")->check(runtime::whole_in(0, 1ull << 53));
   table->add_flag("--no-timing", args.no_timing, "leave out wall-clock figures");
+  auto* faults = app.add_subcommand("faults", "the fault campaign: every scenario of a folder, run and checked");
+  std::string fault_dir = std::string(CONVOY_CONFIG_DIR) + "/scenarios/faults";
+  faults->add_option("--scenarios", fault_dir, "folder of fault scenarios, each with a check section")
+      ->check(CLI::ExistingDirectory);
+  faults->add_flag("--json", args.json, "print a JSON array, one object per row");
+  faults->add_option("--seed", args.seed, "random seed")->check(runtime::whole_in(0, 1ull << 53));
+  faults->add_flag("--no-timing", args.no_timing, "leave out wall-clock figures");
   // Subcommand options may also come before the subcommand.
   app.fallthrough();
 
@@ -189,6 +237,8 @@ int main(int argc, char** argv) {
   try {
     if (*run) {
       run_one(args, params);
+    } else if (*faults) {
+      return run_faults(fault_dir, args, params) ? 0 : 1;
     } else {
       run_table(scen_dir, args, params);
     }

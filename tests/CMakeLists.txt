@@ -72,6 +72,15 @@ add_test(NAME cli.sim_run_infinity_json COMMAND convoy-sim run ${PROJECT_SOURCE_
 set_tests_properties(cli.sim_run_infinity_json PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "\"scenario\":\"infinity\",\"controller\":\"convoy\",\"trucks\":3,\"seed\":1")
 
+# The fault campaign, convoy-sim faults, as a process: every row passes, a failing
+# criterion is exit code 1, a folder without a checked scenario exit code 2 (label faults).
+add_executable(test_faults integration/test_faults.cpp)
+target_link_libraries(test_faults PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy_warnings)
+target_compile_definitions(test_faults PRIVATE CONVOY_SIM_PATH="$<TARGET_FILE:convoy-sim>"
+                           CONVOY_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+add_dependencies(test_faults convoy-sim)
+gtest_discover_tests(test_faults PROPERTIES LABELS faults DISCOVERY_TIMEOUT 60)
+
 convoy_test(test_truck_config LABELS unit SOURCES unit/test_truck_config.cpp LIBS convoy::config)
 convoy_test(test_channels LABELS unit SOURCES unit/test_channels.cpp LIBS convoy::runtime Threads::Threads)
 convoy_test(test_thread_sched LABELS unit SOURCES unit/test_thread_sched.cpp LIBS convoy::runtime Threads::Threads)

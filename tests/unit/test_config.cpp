@@ -218,6 +218,7 @@ TEST(DuplicateKeys, ShippedFilesHaveNone) {
   (void)convoy::config::load_controller_config(kDir + "/controller.yaml");
   int scenarios = 0;
   for (const auto& f : std::filesystem::directory_iterator(kDir + "/scenarios")) {
+    if (!f.is_regular_file()) continue;  // scenarios/faults/: test_scenario loads those
     EXPECT_NO_THROW((void)convoy::config::yaml::Document::parse(file_text(f.path().string()), f.path().string()))
         << f.path();
     ++scenarios;

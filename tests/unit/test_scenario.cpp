@@ -37,6 +37,7 @@ std::string error_of(const std::string& text) {
 TEST(Scenario, ShippedEnvironmentsLoadAndBuildPaths) {
   int n = 0;
   for (const auto& f : std::filesystem::directory_iterator(std::string(CONVOY_CONFIG_DIR) + "/scenarios")) {
+    if (!f.is_regular_file()) continue;  // scenarios/faults/ (FaultScenariosLoadAndEachHasACheck)
     const auto sc = convoy::sim::load_scenario(f.path().string());
     auto path = std::make_unique<convoy::control::Path>();
     convoy::control::build_path(sc.path, *path);
@@ -263,4 +264,16 @@ TEST(Scenario, FaultKeyErrorsNameFileLineAndKey) {
     const std::string e = error_of(kGood + c.text);
     EXPECT_NE(e.find(c.expect), std::string::npos) << "scenario tail:\n" << c.text << "error: " << e;
   }
+}
+
+// config/scenarios/faults/: the campaign's cases, plain scenario files with a check each.
+TEST(Scenario, FaultScenariosLoadAndEachHasACheck) {
+  int n = 0;
+  for (const auto& f : std::filesystem::directory_iterator(std::string(CONVOY_CONFIG_DIR) + "/scenarios/faults")) {
+    const auto sc = convoy::sim::load_scenario(f.path().string());
+    EXPECT_TRUE(sc.check.has_value()) << f.path();
+    EXPECT_FALSE(sc.description.empty()) << f.path();
+    ++n;
+  }
+  EXPECT_GE(n, 8);
 }
