@@ -407,7 +407,9 @@ TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
   const std::string dds = dir + "/dds/loopback.xml";
   const std::string json = "/tmp/convoy_station_test_" + std::to_string(getpid()) + ".json";
   const std::string out = "/tmp/convoy_station_test_" + std::to_string(getpid()) + ".out";
-  const std::string common = " --domain 63 --convoy-id 4242 --dds-config " + dds;
+  // A convoy id of this test's own: another checkout's suite running the same test at
+  // the same time on this host (same domain) must not be heard.
+  const std::string common = " --domain 63 --convoy-id " + std::to_string(100000 + getpid()) + " --dds-config " + dds;
   const std::string truck = std::string(CONVOYD_PATH) + " --hal mock --profile 11 --profile-json " + json + common +
                             " > /dev/null 2>&1 &";
   ASSERT_EQ(std::system(truck.c_str()), 0);
@@ -432,7 +434,7 @@ TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
   const auto last = nlohmann::json::parse(text.substr(text.rfind("{\"bad_lines\"")));
   EXPECT_EQ(last["bad_lines"], 1);
   ASSERT_EQ(last["trucks"].size(), 1u);
-  EXPECT_EQ(last["trucks"][0]["mode"], "CONVOY");
+  EXPECT_EQ(last["trucks"][0]["mode"], "CONVOY") << last.dump();
   EXPECT_DOUBLE_EQ(last["trucks"][0]["target_speed"].get<double>(), 3.0);  // v_t as truck 1 knows it
   EXPECT_EQ(last["trucks"][0]["mission"], 4);  // truck 1 says which mission it drives
   std::ifstream tj(json);
