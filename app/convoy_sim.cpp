@@ -52,7 +52,9 @@ sim::SimParams sim_params(const std::string& config, const std::string& truck_co
   p.controller = config::load_controller_config(config);
   // The truck policy (timeouts, stops) as the trucks run it; its controller file is not
   // used here, --config is.
-  p.truck = stack::truck_params(config::load_truck_config(truck_config).runtime);
+  const config::TruckConfig tc = config::load_truck_config(truck_config);
+  p.truck = stack::truck_params(tc.runtime);
+  p.vehicle_command_timeout_s = tc.vesc.command_timeout_ms / 1000.0;
   p.base.wheelbase = p.controller.vehicle.wheelbase_m;
   p.base.steer_max = p.controller.vehicle.steer_max;
   p.base.min_gap = p.controller.gains.k_min_gap;

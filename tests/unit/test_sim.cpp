@@ -194,10 +194,14 @@ TEST(SimulatorFaults, DropOneDeliversNothingSoNoFollowerEverStarts) {
 
 TEST(SimulatorFaults, AStalledTruckStopsCommandingItsVehicleBrakesOnTheTimeoutAndItsNeighboursStop) {
   const sim::RunResult r = run_text(kStraight + "faults: [{kind: stall, truck: 2, at_s: 10, for_s: 4}]\n");
-  // Within the world's 1 s command timeout its vehicle drives on at its last setpoint...
-  EXPECT_GT(at(r, 2, 10.9).v, 4.0);
+  // Within the motor controller's command timeout (vesc.command_timeout_ms, 0.1 s) its
+  // vehicle drives on at its last setpoint...
+  const double timeout = sim::SimParams{}.vehicle_command_timeout_s;
+  ASSERT_DOUBLE_EQ(timeout, 0.1);
+  EXPECT_GT(at(r, 2, 10.0 + 0.6 * timeout).v, 4.0);
   // ...then brakes at the vehicle's limit (6 m/s^2): from 5 m/s it stands within a second.
-  EXPECT_LT(at(r, 2, 12.2).v, sim::kStoppedSpeed);
+  EXPECT_LT(at(r, 2, 10.0 + timeout + 1.0).v, sim::kStoppedSpeed);
+  EXPECT_GT(at(r, 2, 10.0 + timeout + 0.4).v, 1.0);  // braking, not a wall
   // Its recorded command is frozen: it did not step.
   EXPECT_DOUBLE_EQ(at(r, 2, 10.5).cmd_speed, at(r, 2, 13.5).cmd_speed);
   // Its neighbours lost it and stopped too.

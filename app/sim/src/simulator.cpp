@@ -103,6 +103,7 @@ class Run {
     for (auto& t : tp) {
       t.wheelbase = sp_.controller.vehicle.wheelbase_m;
       t.steer_max = sp_.controller.vehicle.steer_max;
+      t.command_timeout_s = sp_.vehicle_command_timeout_s;
     }
     for (const SpeedCap& c : sc_.speed_caps) {
       if (c.truck <= L_) tp[static_cast<std::size_t>(c.truck - 1)].speed_cap = c.max_speed;

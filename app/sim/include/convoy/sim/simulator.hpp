@@ -67,6 +67,9 @@ struct SimParams {
   control::BaseParams base;
   stack::TruckParams truck;  // the truck policy (index and convoy size set per truck)
   double settle_band_m = 0.5;  // settled: every |gap - d_desired| below this, for good
+  // The motor controller's own command timeout (truck file's vesc.command_timeout_ms):
+  // a truck whose commands stop this long brakes, as the VESC does.
+  double vehicle_command_timeout_s = 0.1;
 };
 
 // Where the L trucks of a scenario start (ground truth), the same for the simulator and
