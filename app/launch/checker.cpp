@@ -82,8 +82,12 @@ void ConvoyChecker::look_at(const comms::TruthState* samples, int n, std::int64_
 }
 
 void ConvoyChecker::check_now(std::int64_t now, double t) {
+  // A look long after the last one: the launcher itself was stopped (the host was), and
+  // every truck's newest sample is old for that reason alone. No silence begins on it.
+  const bool looking = last_look_ns_ != 0 && now - last_look_ns_ <= static_cast<std::int64_t>(kSilentAfterS * 1e9);
+  last_look_ns_ = now;
   if (!all_seen()) return;
-  estimate_now(now, t);
+  estimate_now(now, t, looking);
   check_footprints(t);
   accumulate_metrics(t);
 }
@@ -140,12 +144,12 @@ bool ConvoyChecker::all_seen() const {
 }
 
 // Every truck at `now`: its newest sample moved over its age by the model. A sample older
-// than kSilentAfterS begins a silence.
-void ConvoyChecker::estimate_now(std::int64_t now, double t) {
+// than kSilentAfterS begins a silence (when the checker itself has been looking).
+void ConvoyChecker::estimate_now(std::int64_t now, double t, bool may_open_silences) {
   for (int i = 1; i <= params_.trucks; ++i) {
     TruthTrack& tt = truth_[static_cast<std::size_t>(i)];
     const double age = std::max(0.0, static_cast<double>(now - tt.last.sample_time_ns) * 1e-9);
-    if (age > kSilentAfterS && !tt.silent) {
+    if (age > kSilentAfterS && !tt.silent && may_open_silences) {
       tt.silent = true;
       tt.base = tt.last;
       tt.current = Silence{};

@@ -109,7 +109,7 @@ class ConvoyChecker {
   void check_now(std::int64_t now, double t);
   void take_sample(const comms::TruthState& s, std::int64_t now, double t);
   [[nodiscard]] bool all_seen() const;
-  void estimate_now(std::int64_t now, double t);
+  void estimate_now(std::int64_t now, double t, bool may_open_silences);
   void check_footprints(double t);
   void accumulate_metrics(double t);
   [[nodiscard]] double centre_distance(int a, int b) const;
@@ -129,6 +129,7 @@ class ConvoyChecker {
   std::vector<Silence> silences_;
   int silences_dropped_ = 0;
   std::optional<double> max_model_error_;
+  std::int64_t last_look_ns_ = 0;
   double min_gap_ = 1e300, em1_sum_ = 0, em2_sum_ = 0;
   long em1_n_ = 0, em2_n_ = 0;
 };

@@ -50,8 +50,8 @@ bool launcher_alive(long pid) {
 }  // namespace
 
 int Netns::remove_stale(std::FILE* log) {
-  const std::regex ns_name("cv([0-9]{1,9})-(hub|t[0-9]+)");
-  const std::regex veth_name("cv([0-9]{1,9})[th][0-9]+");
+  const std::regex ns_name("cvl([0-9]{1,9})-(hub|t[0-9]+)");
+  const std::regex veth_name("cvl([0-9]{1,9})[th][0-9]+");
   int removed = 0;
   std::error_code ec;
   auto stale = [&](const std::string& name, const std::regex& re, long& pid) {

@@ -10,7 +10,7 @@ namespace convoy::launch {
 
 // Namespaces, veth pairs and the bridge, torn down by the destructor. Every `ip`
 // command and its output goes to `log`. Set-up failures throw std::runtime_error.
-// Names carry the launcher's pid (`tag` is "cv<pid>"): a launcher killed with SIGKILL
+// Names carry the launcher's pid (`tag` is "cvl<pid>"): a launcher killed with SIGKILL
 // cannot tear its namespaces down, so the next one removes those of launchers that are
 // gone (remove_stale) before it builds its own.
 class Netns {
@@ -20,7 +20,7 @@ class Netns {
   Netns(const Netns&) = delete;
   Netns& operator=(const Netns&) = delete;
 
-  // Deletes the namespaces and veth pairs named cv<pid>-... / cv<pid>[th]<i> whose
+  // Deletes the namespaces and veth pairs named cvl<pid>-... / cvl<pid>[th]<i> whose
   // launcher pid no longer runs convoy-launch (or is this process, which has made none
   // yet). Says which on stderr and in `log`; returns how many namespaces went.
   static int remove_stale(std::FILE* log);

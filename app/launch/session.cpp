@@ -41,8 +41,10 @@ RunIds ids_of_this_run() {
   const auto pid = static_cast<std::uint32_t>(getpid());
   // The namespaces' tag carries the whole pid, so a later launch can tell whether the
   // launcher that made them is gone (Netns::remove_stale); veth names stay within 15
-  // characters (cv + 7 digits + t + 2).
-  return {"cv" + std::to_string(pid), 100 + pid % 130u, 1000 + pid % 1'000'000u};
+  // characters (cvl + 7 digits + t + 2). "cvl", not the "cv" of builds before: their
+  // names hold the pid modulo 10000, which says nothing about a launcher, and must
+  // not be taken for this scheme's.
+  return {"cvl" + std::to_string(pid), 100 + pid % 130u, 1000 + pid % 1'000'000u};
 }
 
 // Makes the output directory (a temporary one unless --out named it) and opens

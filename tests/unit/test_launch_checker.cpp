@@ -5,6 +5,7 @@
 // what a launched truck really drives.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "checker.hpp"
@@ -162,6 +163,39 @@ TEST(LaunchChecker, ASilentTruckStaysInTheChecksAndItsContactIsCounted) {
   EXPECT_NEAR(*end.silences[0].model_error_m, 0.5, 1e-3);  // the largest: the sample at 1.5 s
   ASSERT_TRUE(end.silent_model_error_m.has_value());
   EXPECT_NEAR(*end.silent_model_error_m, 0.5, 1e-3);
+}
+
+}  // namespace
+
+namespace {
+
+// The launcher itself stopped for 0.3 s (the whole host did): on its first look after,
+// every sample is old for that reason alone, and no silence begins.
+TEST(LaunchChecker, ALookAfterTheCheckerItselfStoodStillOpensNoSilence) {
+  convoy::launch::SimWorld world(std::string(CONVOY_CONFIG_DIR) + "/scenarios/straight.yaml");
+  convoy::launch::CheckerParams p;
+  p.trucks = 2;
+  p.wheelbase_m = kWheelbase;
+  p.command_timeout_s = 0.1;
+  ConvoyChecker checker(world, p);
+  const std::int64_t t0 = 1'000'000'000'000'000'000;
+  auto at = [&](double t) { return t0 + static_cast<std::int64_t>(t * 1e9); };
+  auto both = [&](double t) {
+    std::array<TruthState, 2> s{};
+    for (int i = 0; i < 2; ++i) {
+      s[static_cast<std::size_t>(i)].truck = static_cast<std::uint8_t>(i + 1);
+      s[static_cast<std::size_t>(i)].sample_time_ns = at(t);
+      s[static_cast<std::size_t>(i)].px = 5.0 * i;
+    }
+    return s;
+  };
+  for (double t = 0.0; t <= 1.0 + 1e-9; t += 0.02) checker.look_at(both(t).data(), 2, at(t + 0.005), t + 0.005);
+  checker.look_at(nullptr, 0, at(1.3), 1.3);  // the first look after the stop, nothing new yet
+  checker.look_at(both(1.31).data(), 2, at(1.315), 1.315);
+  EXPECT_TRUE(checker.summary().silences.empty());
+  // A silence while the checker keeps looking is one, of course.
+  for (double t = 1.32; t <= 1.6; t += 0.02) checker.look_at(nullptr, 0, at(t), t);
+  EXPECT_EQ(checker.summary().silences.size(), 2u);
 }
 
 }  // namespace
