@@ -275,6 +275,12 @@ int main(int argc, char** argv) {
   lc.self = 0;
   lc.write_state = false;
   lc.read_state = true;
+  // A reader's requested deadline must be at least the writer's offered one, or DDS
+  // refuses the match without a word. A truck offers 3 control periods (60 ms at the
+  // shipped 20 ms, up to 0.6 s at period_s 0.2); the station, which only shows states,
+  // asks for 1 s and hears every truck. (With the link's default of 60 ms it heard no
+  // truck running a 40 ms period at all.)
+  lc.deadline_s = 1.0;
   lc.write_leader_command = true;
   std::unique_ptr<comms::DdsLink> link;
   try {

@@ -130,6 +130,26 @@ target_compile_definitions(test_launch PRIVATE CONVOY_LAUNCH_PATH="$<TARGET_FILE
                            CONVOY_STATION_PATH="$<TARGET_FILE:convoy-station>" CONVOYD_PATH="$<TARGET_FILE:convoyd>"
                            CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 add_dependencies(test_launch convoy-launch convoy-station convoyd)
+# Under a sanitizer a truck's control period costs several times more (ASan at -O0: an
+# iLQR step of N = 40 took 10.9 ms of the 20 ms period, so three trucks wanted 1.6 of
+# this machine's 2 CPUs and the stall guard rightly latched SAFE_STOP). The launch tests
+# then run the trucks on a truck file of their own, made here from the shipped ones:
+# control steps at 40 ms over a 20-step horizon (the same 0.8 s ahead), a quarter of
+# the load. Everything else is the shipped configuration.
+if(CONVOY_SANITIZE)
+  set(shipped_config ${PROJECT_SOURCE_DIR}/config)
+  set(sanitized_config ${CMAKE_CURRENT_BINARY_DIR}/sanitized_config)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${shipped_config}/controller.yaml ${shipped_config}/truck.yaml)
+  file(READ ${shipped_config}/controller.yaml controller_text)
+  string(REGEX REPLACE "period_s: 0\\.02( +#)" "period_s: 0.04\\1" controller_text "${controller_text}")
+  string(REGEX REPLACE "horizon: 40( +#)" "horizon: 20\\1" controller_text "${controller_text}")
+  if(NOT controller_text MATCHES "period_s: 0\\.04 " OR NOT controller_text MATCHES "horizon: 20 ")
+    message(FATAL_ERROR "tests: config/controller.yaml no longer holds 'period_s: 0.02' and 'horizon: 40'; update the sanitized launch config")
+  endif()
+  file(WRITE ${sanitized_config}/controller.yaml "# Made by tests/CMakeLists.txt from config/controller.yaml for sanitizer builds.\n${controller_text}")
+  configure_file(${shipped_config}/truck.yaml ${sanitized_config}/truck.yaml COPYONLY)  # controller_file: controller.yaml, beside it
+  target_compile_definitions(test_launch PRIVATE CONVOY_LAUNCH_TRUCK_CONFIG="${sanitized_config}/truck.yaml")
+endif()
 gtest_discover_tests(test_launch PROPERTIES LABELS "launch" DISCOVERY_TIMEOUT 60)
 
 # ROS 2 odometry: the link in-process (unit), and fed by ros_odom_pub, a stand-in for a

@@ -27,6 +27,14 @@
 
 namespace {
 
+// The truck file every truck runs: the shipped one, or under a sanitizer one with a
+// lighter control period (tests/CMakeLists.txt).
+#ifdef CONVOY_LAUNCH_TRUCK_CONFIG
+const std::string kTruckConfig = CONVOY_LAUNCH_TRUCK_CONFIG;
+#else
+const std::string kTruckConfig = std::string(CONVOY_CONFIG_DIR) + "/truck.yaml";
+#endif
+
 // A latched SAFE_STOP (other than the stop at the end of the run) of a truck other than
 // `stalled_on_purpose` (0: none), as "truck N at T s (reason)", or empty.
 std::string unasked_stop(const nlohmann::json& r, int stalled_on_purpose) {
@@ -60,7 +68,8 @@ nlohmann::json launch(const std::string& args, const std::function<void(const st
       std::string dir;
       ~Cleanup() { std::filesystem::remove_all(dir); }
     } cleanup{out_dir};
-    const std::string cmd = std::string(CONVOY_LAUNCH_PATH) + " --json --out " + out_dir + " " + args + " 2>&1";
+    const std::string cmd =
+        std::string(CONVOY_LAUNCH_PATH) + " --json --config " + kTruckConfig + " --out " + out_dir + " " + args + " 2>&1";
     std::FILE* p = popen(cmd.c_str(), "r");
     std::string out;
     char buf[4096];
@@ -263,7 +272,8 @@ TEST(Launch, PausedLeaderItsFollowerStopsBehindItWithoutCollision) {
 pid_t start_launcher(const std::string& dir, const std::string& args) {
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string cmd = std::string(CONVOY_LAUNCH_PATH) + " --out " + dir + " " + args + " > /dev/null 2>&1";
+    const std::string cmd =
+        std::string(CONVOY_LAUNCH_PATH) + " --config " + kTruckConfig + " --out " + dir + " " + args + " > /dev/null 2>&1";
     execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
@@ -383,7 +393,9 @@ TEST(Launch, NetnsCutDegradesThenRejoins) {
     EXPECT_EQ((*back)["reason"], "recovered");
   }
   EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
-  // Windows on the launch clock (the cut is 10-15 s), moved onto each truck's log clock.
+  // Windows on the launch clock (the cut is 10-15 s), moved onto each truck's log clock;
+  // a log has one row per control period (deadline_ms is three of them).
+  const double rows_per_20ms = 0.02 / (r["deadline_ms"].get<double>() / 3000.0);  // 1 at the shipped period
   for (const auto& pt : r["per_truck"]) {
     const int i = pt["truck"].get<int>();
     ASSERT_TRUE(pt["log_t0_s"].is_number()) << pt.dump();
@@ -392,14 +404,14 @@ TEST(Launch, NetnsCutDegradesThenRejoins) {
     // stops to wait, and truck 1 waits for truck 2 (the paper's tunnel case). Before the
     // stop on a lost follower, trucks 1 and 2 drove on at about 4 m/s.
     const auto [cut_top, cut_rows] = top_speed(logs[i - 1], 13.5 - t0, 14.8 - t0);
-    EXPECT_GT(cut_rows, 50) << "truck " << i;
+    EXPECT_GT(cut_rows, 50 * rows_per_20ms) << "truck " << i;  // of 65
     EXPECT_LT(cut_top, 0.5) << "truck " << i << " did not wait";
     // Truck 3 is heard again far behind: trucks 1 and 2 wait for it on their path, then
     // drive on at v_t 6. Before convoy.pull_max, truck 2 turned back toward it and all
     // three ran at speed_max (10 m/s). Truck 3 itself catches up faster than v_t.
     if (i <= 2) {
       const auto [after_top, after_rows] = top_speed(logs[i - 1], 15.0 - t0, 21.5 - t0);
-      EXPECT_GT(after_rows, 300) << "truck " << i;
+      EXPECT_GT(after_rows, 300 * rows_per_20ms) << "truck " << i;  // of 325
       EXPECT_LT(after_top, 7.0) << "truck " << i;
       EXPECT_LT(pt["max_speed_mps"].get<double>(), 7.0) << pt.dump();
     }
@@ -441,7 +453,7 @@ std::pair<std::string, nlohmann::json> station_run() {
   const std::string out = "/tmp/convoy_station_test_" + std::to_string(getpid()) + ".out";
   std::filesystem::remove(json);
   const std::string common = " --domain 63 --convoy-id 4242 --dds-config " + dds;
-  const std::string truck = std::string(CONVOYD_PATH) + " --hal mock --profile 11 --profile-json " + json + common +
+  const std::string truck = std::string(CONVOYD_PATH) + " --hal mock --config " + kTruckConfig + " --profile 11 --profile-json " + json + common +
                             " > /dev/null 2>&1 &";
   EXPECT_EQ(std::system(truck.c_str()), 0);
   std::FILE* st = popen((std::string(CONVOY_STATION_PATH) + " --speed 2 --duration 8 --json" + common + " > " + out +
