@@ -480,6 +480,40 @@ std::pair<std::string, nlohmann::json> station_run() {
   return {text, report};
 }
 
+// A truck on a 40 ms control period offers a 120 ms DDS deadline on its state stream;
+// the station must still hear it (asking for less than a writer offers is an
+// incompatible QoS, and DDS then drops the match without a word: with the link's
+// default of 60 ms the station showed no truck at all).
+TEST(Station, HearsATruckOnALongerControlPeriod) {
+  const std::string dir = "/tmp/convoy_station_period_" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  std::string controller = slurp(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
+  const auto at = controller.find("period_s: 0.02 ");
+  ASSERT_NE(at, std::string::npos);
+  controller.replace(at, 15, "period_s: 0.04 ");
+  std::ofstream(dir + "/controller.yaml") << controller;
+  std::ofstream(dir + "/truck.yaml") << slurp(std::string(CONVOY_CONFIG_DIR) + "/truck.yaml");
+  const std::string common = " --domain 65 --convoy-id " + std::to_string(getpid() % 100000 + 7) + " --dds-config " +
+                             std::string(CONVOY_CONFIG_DIR) + "/dds/loopback.xml";
+  ASSERT_EQ(std::system((std::string(CONVOYD_PATH) + " --hal mock --config " + dir + "/truck.yaml --profile 6" + common +
+                         " > /dev/null 2>&1 &")
+                            .c_str()),
+            0);
+  std::FILE* st = popen((std::string(CONVOY_STATION_PATH) + " --speed 2 --duration 4 --json" + common + " < /dev/null 2>&1").c_str(), "r");
+  ASSERT_NE(st, nullptr);
+  std::string text;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, st)) text += buf;
+  EXPECT_EQ(WEXITSTATUS(pclose(st)), 0) << text;
+  sleep(3);  // the truck runs 6 s
+  std::filesystem::remove_all(dir);
+  const auto brace = text.rfind("{\"bad_lines\"");
+  ASSERT_NE(brace, std::string::npos) << text;
+  const auto last = nlohmann::json::parse(text.substr(brace));
+  ASSERT_EQ(last["trucks"].size(), 1u) << text;
+  EXPECT_EQ(last["trucks"][0]["truck"], 1);
+}
+
 TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
   std::string text;
   nlohmann::json report;
