@@ -63,10 +63,14 @@ nlohmann::json launch(const std::string& args, const std::function<void(const st
   nlohmann::json result;
   for (int attempt = 1; attempt <= 3; ++attempt) {
     // The trucks' outputs go to a directory of this test's own, removed afterwards.
+    // Kept when the launcher failed (its trucks' stderr says why), else removed.
     const std::string out_dir = "/tmp/convoy_launch_test_" + std::to_string(getpid()) + "_" + std::to_string(++run);
     struct Cleanup {
       std::string dir;
-      ~Cleanup() { std::filesystem::remove_all(dir); }
+      bool keep = false;
+      ~Cleanup() {
+        if (!keep) std::filesystem::remove_all(dir);
+      }
     } cleanup{out_dir};
     const std::string cmd =
         std::string(CONVOY_LAUNCH_PATH) + " --json --config " + kTruckConfig + " --out " + out_dir + " " + args + " 2>&1";
@@ -88,7 +92,8 @@ nlohmann::json launch(const std::string& args, const std::function<void(const st
                    stop.c_str(), attempt);
       continue;
     }
-    EXPECT_EQ(WEXITSTATUS(status), 0) << out;
+    cleanup.keep = WEXITSTATUS(status) != 0;
+    EXPECT_EQ(WEXITSTATUS(status), 0) << out << "\n(the trucks' output is kept in " << out_dir << ")";
     if (!result.is_object()) ADD_FAILURE() << "no JSON in: " << out;
     if (inspect) inspect(out_dir);
     break;
@@ -140,7 +145,7 @@ void expect_clean(const nlohmann::json& r) {
     if (t["killed"].get<bool>()) continue;
     EXPECT_TRUE(t["clean_exit"].get<bool>()) << t.dump();
     // The real-time tasks allocate nothing, DDS or not (Cyclone allocates on its own threads).
-    if (!t["rt_allocations_after_init"].is_null()) {
+    if (t.contains("rt_allocations_after_init") && !t["rt_allocations_after_init"].is_null()) {
       EXPECT_EQ(t["rt_allocations_after_init"].get<int>(), 0) << t.dump();
     }
   }
@@ -161,6 +166,7 @@ TEST(Launch, ThreeTrucksOnTheInfinityLoopFor30sWithoutCollision) {
   for (const auto& t : r["per_truck"]) {
     // Where SCHED_FIFO is granted (control got it), Cyclone's receive thread runs at the
     // configured priority too; where not, both fell back.
+    ASSERT_TRUE(t.contains("dds_receive_thread") && t.contains("not_neighbour_samples")) << t.dump();  // its report
     EXPECT_EQ(t["dds_receive_thread"], t["control_policy"] == "SCHED_FIFO" ? "SCHED_FIFO 55" : "SCHED_OTHER") << t.dump();
     // Per-truck partitions: trucks 1 and 3 no longer receive each other's states.
     EXPECT_EQ(t["not_neighbour_samples"], 0) << t.dump();
