@@ -35,6 +35,20 @@ if(CONVOY_SANITIZE)
   add_link_options(-fsanitize=${CONVOY_SANITIZE})
   add_compile_definitions(CONVOY_SANITIZER_BUILD=1)
 endif()
+# Under TSan every executable of ours carries tests/tsan.supp as its default suppressions
+# (TSan's __tsan_default_suppressions hook), so `ctest --test-dir build/tsan` and a
+# convoyd started by hand need no TSAN_OPTIONS. Without them each DDS test failed on
+# races inside Debian's libddsc, which is not built with TSan.
+if(CONVOY_SANITIZE MATCHES "thread")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/tsan.supp)
+  file(READ ${PROJECT_SOURCE_DIR}/tests/tsan.supp tsan_suppressions)
+  file(WRITE ${CMAKE_BINARY_DIR}/tsan_default_suppressions.cpp
+       "// Made by CMakeLists.txt from tests/tsan.supp.\n"
+       "extern \"C\" const char* __tsan_default_suppressions();\n"
+       "extern \"C\" const char* __tsan_default_suppressions() { return R\"supp(${tsan_suppressions})supp\"; }\n")
+  add_library(convoy_tsan_suppressions OBJECT ${CMAKE_BINARY_DIR}/tsan_default_suppressions.cpp)
+  link_libraries(convoy_tsan_suppressions)  # every target made from here on
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)

@@ -17,6 +17,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -60,13 +61,16 @@ Result run_convoyd(std::vector<std::string> args, const RunOptions& opt = {}) {
   const std::string out = tmp("stdout"), err = tmp("stderr");
   args.insert(args.begin(), CONVOYD_PATH);
   args.insert(args.begin(), opt.wrapper.begin(), opt.wrapper.end());
+  // The shell sets SIG_IGN, as for a job it starts in the background, and execs convoyd.
+  // Not std::signal in the child below: under ThreadSanitizer that call is intercepted
+  // and installs TSan's own handler, which exec resets to SIG_DFL.
+  if (opt.sigint_ignored) args.insert(args.begin(), {"/bin/sh", "-c", "trap '' INT; exec \"$0\" \"$@\""});
   const pid_t pid = fork();
   if (pid == 0) {
     const int fo = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fo, 1);
     dup2(fe, 2);
-    if (opt.sigint_ignored) std::signal(SIGINT, SIG_IGN);  // inherited across exec
     if (opt.no_rtprio) {
       const rlimit none{0, 0};
       setrlimit(RLIMIT_RTPRIO, &none);
@@ -407,7 +411,12 @@ TEST(Convoyd, SigintStopsItEvenWhenStartedWithSigintIgnored) {
 }
 
 // Whether `pid`'s main thread has `sig` blocked (SigBlk in /proc/PID/status).
+// Only once `pid` runs convoyd itself: before, it is the forked child of this test or a
+// wrapper, whose mask says nothing (a TSan-built child blocks signals around the fork).
 bool signal_blocked(pid_t pid, int sig) {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/" + std::to_string(pid) + "/exe", ec);
+  if (ec || !std::filesystem::equivalent(exe, CONVOYD_PATH, ec) || ec) return false;
   std::ifstream f("/proc/" + std::to_string(pid) + "/status");
   std::string line;
   while (std::getline(f, line)) {
