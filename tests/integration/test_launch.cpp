@@ -63,10 +63,14 @@ nlohmann::json launch(const std::string& args, const std::function<void(const st
   nlohmann::json result;
   for (int attempt = 1; attempt <= 3; ++attempt) {
     // The trucks' outputs go to a directory of this test's own, removed afterwards.
+    // Kept when the launcher failed (its trucks' stderr says why), else removed.
     const std::string out_dir = "/tmp/convoy_launch_test_" + std::to_string(getpid()) + "_" + std::to_string(++run);
     struct Cleanup {
       std::string dir;
-      ~Cleanup() { std::filesystem::remove_all(dir); }
+      bool keep = false;
+      ~Cleanup() {
+        if (!keep) std::filesystem::remove_all(dir);
+      }
     } cleanup{out_dir};
     const std::string cmd =
         std::string(CONVOY_LAUNCH_PATH) + " --json --config " + kTruckConfig + " --out " + out_dir + " " + args + " 2>&1";
@@ -88,7 +92,8 @@ nlohmann::json launch(const std::string& args, const std::function<void(const st
                    stop.c_str(), attempt);
       continue;
     }
-    EXPECT_EQ(WEXITSTATUS(status), 0) << out;
+    cleanup.keep = WEXITSTATUS(status) != 0;
+    EXPECT_EQ(WEXITSTATUS(status), 0) << out << "\n(the trucks' output is kept in " << out_dir << ")";
     if (!result.is_object()) ADD_FAILURE() << "no JSON in: " << out;
     if (inspect) inspect(out_dir);
     break;
@@ -140,7 +145,7 @@ void expect_clean(const nlohmann::json& r) {
     if (t["killed"].get<bool>()) continue;
     EXPECT_TRUE(t["clean_exit"].get<bool>()) << t.dump();
     // The real-time tasks allocate nothing, DDS or not (Cyclone allocates on its own threads).
-    if (!t["rt_allocations_after_init"].is_null()) {
+    if (t.contains("rt_allocations_after_init") && !t["rt_allocations_after_init"].is_null()) {
       EXPECT_EQ(t["rt_allocations_after_init"].get<int>(), 0) << t.dump();
     }
   }
@@ -161,6 +166,7 @@ TEST(Launch, ThreeTrucksOnTheInfinityLoopFor30sWithoutCollision) {
   for (const auto& t : r["per_truck"]) {
     // Where SCHED_FIFO is granted (control got it), Cyclone's receive thread runs at the
     // configured priority too; where not, both fell back.
+    ASSERT_TRUE(t.contains("dds_receive_thread") && t.contains("not_neighbour_samples")) << t.dump();  // its report
     EXPECT_EQ(t["dds_receive_thread"], t["control_policy"] == "SCHED_FIFO" ? "SCHED_FIFO 55" : "SCHED_OTHER") << t.dump();
     // Per-truck partitions: trucks 1 and 3 no longer receive each other's states.
     EXPECT_EQ(t["not_neighbour_samples"], 0) << t.dump();
@@ -480,6 +486,40 @@ std::pair<std::string, nlohmann::json> station_run() {
   nlohmann::json report;
   if (tj) report = nlohmann::json::parse(tj, nullptr, false);
   return {text, report};
+}
+
+// A truck on a 40 ms control period offers a 120 ms DDS deadline on its state stream;
+// the station must still hear it (asking for less than a writer offers is an
+// incompatible QoS, and DDS then drops the match without a word: with the link's
+// default of 60 ms the station showed no truck at all).
+TEST(Station, HearsATruckOnALongerControlPeriod) {
+  const std::string dir = "/tmp/convoy_station_period_" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  std::string controller = slurp(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
+  const auto at = controller.find("period_s: 0.02 ");
+  ASSERT_NE(at, std::string::npos);
+  controller.replace(at, 15, "period_s: 0.04 ");
+  std::ofstream(dir + "/controller.yaml") << controller;
+  std::ofstream(dir + "/truck.yaml") << slurp(std::string(CONVOY_CONFIG_DIR) + "/truck.yaml");
+  const std::string common = " --domain 65 --convoy-id " + std::to_string(getpid() % 100000 + 7) + " --dds-config " +
+                             std::string(CONVOY_CONFIG_DIR) + "/dds/loopback.xml";
+  ASSERT_EQ(std::system((std::string(CONVOYD_PATH) + " --hal mock --config " + dir + "/truck.yaml --profile 6" + common +
+                         " > /dev/null 2>&1 &")
+                            .c_str()),
+            0);
+  std::FILE* st = popen((std::string(CONVOY_STATION_PATH) + " --speed 2 --duration 4 --json" + common + " < /dev/null 2>&1").c_str(), "r");
+  ASSERT_NE(st, nullptr);
+  std::string text;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, st)) text += buf;
+  EXPECT_EQ(WEXITSTATUS(pclose(st)), 0) << text;
+  sleep(3);  // the truck runs 6 s
+  std::filesystem::remove_all(dir);
+  const auto brace = text.rfind("{\"bad_lines\"");
+  ASSERT_NE(brace, std::string::npos) << text;
+  const auto last = nlohmann::json::parse(text.substr(brace));
+  ASSERT_EQ(last["trucks"].size(), 1u) << text;
+  EXPECT_EQ(last["trucks"][0]["truck"], 1);
 }
 
 TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
