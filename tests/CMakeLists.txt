@@ -149,6 +149,10 @@ list(FILTER convoyd_rt_tests INCLUDE REGEX "^ConvoydRealtime\\.")
 list(FILTER convoyd_tests EXCLUDE REGEX "^ConvoydRealtime\\.")
 set_tests_properties(${convoyd_tests} PROPERTIES LABELS "cli;fault" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 set_tests_properties(${convoyd_rt_tests} PROPERTIES LABELS "realtime" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+# The 60 s soak asserts that the guard never trips on missed deadlines: beside two
+# multi-process convoys on 2 CPUs it did (3 full runs in a row), alone never. It runs
+# alone: ctest starts it when nothing else runs.
+set_tests_properties(ConvoydRealtime.SixtySecondsWithoutAllocationOrMajorPageFault PROPERTIES RUN_SERIAL TRUE)
 
 # convoy-launch's checker (app/launch/checker.cpp, built here from its source): its model
 # of a truck it cannot hear, against the mock backend that truck runs.
