@@ -103,6 +103,7 @@ target_link_libraries(test_faults PRIVATE GTest::gtest_main nlohmann_json::nlohm
 target_compile_definitions(test_faults PRIVATE CONVOY_SIM_PATH="$<TARGET_FILE:convoy-sim>"
                            CONVOY_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 add_dependencies(test_faults convoy-sim)
+target_include_directories(test_faults PRIVATE support)
 gtest_discover_tests(test_faults PROPERTIES LABELS faults DISCOVERY_TIMEOUT 60)
 
 convoy_test(test_truck_config LABELS unit SOURCES unit/test_truck_config.cpp LIBS convoy::config)
@@ -127,6 +128,7 @@ target_link_libraries(test_convoy_can PRIVATE GTest::gtest_main nlohmann_json::n
 target_compile_definitions(test_convoy_can PRIVATE CONVOY_CAN_PATH="$<TARGET_FILE:convoy-can>"
                            CONVOY_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 add_dependencies(test_convoy_can convoy-can)
+target_include_directories(test_convoy_can PRIVATE support)
 gtest_discover_tests(test_convoy_can PROPERTIES LABELS cli DISCOVERY_TIMEOUT 60)
 # The README's pipeline, literally: what encode prints is what cansend (and candump) carry.
 add_test(NAME convoy_can.encode_pipes_into_decode

@@ -4,8 +4,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
+#include <chrono>
 #include <fstream>
+#include <thread>
 
 #include "convoy/hal/factory.hpp"
 #include "convoy/runtime/realtime.hpp"
@@ -42,18 +43,27 @@ void load_files(const Options& o, Setup& su) {
   if (o.profile_s < 0.0) throw StartupError{"--profile " + std::to_string(o.profile_s) + ": must be >= 0 s"};
 }
 
+// A fault injection's T:MS: T s after start (T >= 0), for MS ms (0 < MS <= 60000).
+struct AtFor {
+  double at_s = 0.0, ms = 0.0;
+};
+AtFor parse_at_for(const std::string& flag, const std::string& text, const char* what) {
+  AtFor v;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%lf:%lf%c", &v.at_s, &v.ms, &tail) != 2 || !(v.at_s >= 0) || !(v.ms > 0) ||
+      v.ms > 60000) {
+    throw StartupError{flag + " '" + text + "': expected T:MS (seconds after start, " + what + ")"};
+  }
+  return v;
+}
+
 Injection parse_injection(const Options& o) {
   Injection inj;
   inj.alloc_at_s = o.inject_alloc_s;
   if (o.inject_stall.empty()) return inj;
-  double at = 0, ms = 0;
-  char tail = 0;
-  if (std::sscanf(o.inject_stall.c_str(), "%lf:%lf%c", &at, &ms, &tail) != 2 || !(at >= 0) || !(ms > 0) ||
-      ms > 60000) {
-    throw StartupError{"--inject-stall '" + o.inject_stall + "': expected T:MS (seconds after start, stall in ms)"};
-  }
-  inj.stall_at_s = at;
-  inj.stall_ns = static_cast<std::int64_t>(ms * 1e6);
+  const AtFor v = parse_at_for("--inject-stall", o.inject_stall, "stall in ms");
+  inj.stall_at_s = v.at_s;
+  inj.stall_ns = static_cast<std::int64_t>(v.ms * 1e6);
   return inj;
 }
 
@@ -111,14 +121,9 @@ void make_backend(const Options& o, Setup& su) {
   sim_truck.start = sim::start_poses(su.scenario, *su.mission, rp.convoy_size, o.seed)[static_cast<std::size_t>(i)];
   sim_truck.can_capture = o.can_capture;
   if (!o.inject_bus_off.empty()) {
-    double at = 0, ms = 0;
-    char tail = 0;
-    if (std::sscanf(o.inject_bus_off.c_str(), "%lf:%lf%c", &at, &ms, &tail) != 2 || !(at >= 0) || !(ms > 0) ||
-        ms > 60000) {
-      throw StartupError{"--inject-bus-off '" + o.inject_bus_off + "': expected T:MS (seconds after start, bus off for MS ms)"};
-    }
-    sim_truck.bus_off_at_s = at;
-    sim_truck.bus_off_for_s = ms * 1e-3;
+    const AtFor v = parse_at_for("--inject-bus-off", o.inject_bus_off, "bus off for MS ms");
+    sim_truck.bus_off_at_s = v.at_s;
+    sim_truck.bus_off_for_s = v.ms * 1e-3;
   }
   bc.simulated = sim_truck;
   if (su.backend->configure(bc) != hal::ReturnType::kOk) throw StartupError{su.backend->error()};
@@ -201,10 +206,7 @@ Setup init(const Options& o) {
   open_link(o, su);
   make_backend(o, su);
   if (o.inject_slow_start_ms > 0.0) {
-    const auto ns = static_cast<std::int64_t>(o.inject_slow_start_ms * 1e6);
-    timespec ts{static_cast<time_t>(ns / 1'000'000'000), static_cast<long>(ns % 1'000'000'000)};
-    while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
-    }
+    std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(o.inject_slow_start_ms));
   }
   open_log(o.log_file, su);  // last: an earlier start-up error must not truncate an existing log
   return su;

@@ -8,10 +8,16 @@ namespace convoy::control {
 
 namespace {
 
+// How finely each piece is sampled, one rule for check_path (which counts) and for
+// build_path (which makes the points), so the count is the build's.
+double line_intervals(double length) { return std::ceil(length / kPathSpacing); }
+double circle_points(double radius) { return std::ceil(2 * std::numbers::pi * radius / kPathSpacing); }
+double segment_samples(const Vec2& a, const Vec2& b) { return std::max(1.0, std::ceil((b - a).norm() / kPathSpacing)); }
+
 // Centripetal Catmull-Rom through the waypoints (alpha = 1/2, Barry-Goldman pyramid),
-// sampled at about `spacing`. Unlike the uniform spline it neither overshoots nor loops
+// sampled at about kPathSpacing. Unlike the uniform spline it neither overshoots nor loops
 // where consecutive waypoints are far apart next to close ones.
-void append_spline(std::span<const Vec2> p, bool closed, int loops, double spacing, Path& path) {
+void append_spline(std::span<const Vec2> p, bool closed, int loops, Path& path) {
   const int n = static_cast<int>(p.size());
   auto at = [&](int i) -> Vec2 {
     if (closed) return p[static_cast<std::size_t>(((i % n) + n) % n)];
@@ -24,7 +30,7 @@ void append_spline(std::span<const Vec2> p, bool closed, int loops, double spaci
   for (int i = 0; i < segments; ++i) {
     const Vec2 p0 = at(i - 1), p1 = at(i), p2 = at(i + 1), p3 = at(i + 2);
     const double t0 = 0.0, t1 = t0 + knot(p0, p1), t2 = t1 + knot(p1, p2), t3 = t2 + knot(p2, p3);
-    const int samples = std::max(1, static_cast<int>(std::ceil((p2 - p1).norm() / spacing)));
+    const int samples = static_cast<int>(segment_samples(p1, p2));
     for (int k = 0; k < samples; ++k) {
       const double t = t1 + (t2 - t1) * k / samples;
       const Vec2 a1 = ((t1 - t) * p0 + (t - t0) * p1) / (t1 - t0);
@@ -39,12 +45,12 @@ void append_spline(std::span<const Vec2> p, bool closed, int loops, double spaci
 }
 
 // The points append_spline makes, without making them.
-std::size_t spline_points(std::span<const Vec2> p, bool closed, int loops, double spacing) {
+std::size_t spline_points(std::span<const Vec2> p, bool closed, int loops) {
   const std::size_t n = p.size();
   double per_loop = 0.0;
   const std::size_t segments = closed ? n : n - 1;
   for (std::size_t i = 0; i < segments; ++i) {
-    per_loop += std::max(1.0, std::ceil((p[(i + 1) % n] - p[i]).norm() / spacing));
+    per_loop += segment_samples(p[i], p[(i + 1) % n]);
   }
   const double total = (closed ? loops : 1) * per_loop + 1.0;
   return total > 1e15 ? static_cast<std::size_t>(1e15) : static_cast<std::size_t>(total);
@@ -62,18 +68,16 @@ double spline_chord_length(std::span<const Vec2> p, bool closed, int loops) {
 
 PathCheck check_path(const PathSpec& spec) {
   PathCheck c;
-  const double ds = kPathSpacing;
   double length = 0.0;
   switch (spec.kind) {
     case PathSpec::Kind::kLine:
     case PathSpec::Kind::kSine:
       length = spec.length;  // along the heading; a sine is longer, its points are not
-      c.points = static_cast<std::size_t>(std::ceil(std::min(spec.length, 1e15) / ds)) + 1;
+      c.points = static_cast<std::size_t>(std::min(line_intervals(spec.length) + 1.0, 1e15));
       break;
     case PathSpec::Kind::kFigureEight: {
-      const double per_circle = std::ceil(2 * std::numbers::pi * spec.radius / ds);
       length = 4 * std::numbers::pi * spec.radius * spec.loops;
-      c.points = static_cast<std::size_t>(std::min(2.0 * per_circle * spec.loops + 1.0, 1e15));
+      c.points = static_cast<std::size_t>(std::min(2.0 * circle_points(spec.radius) * spec.loops + 1.0, 1e15));
       break;
     }
     case PathSpec::Kind::kWaypoints: {
@@ -95,7 +99,7 @@ PathCheck check_path(const PathSpec& spec) {
         }
       }
       length = spline_chord_length(p, spec.closed, spec.loops);
-      c.points = spline_points(p, spec.closed, spec.loops, ds);
+      c.points = spline_points(p, spec.closed, spec.loops);
       break;
     }
   }
@@ -112,13 +116,12 @@ PathCheck build_path(const PathSpec& spec, Path& path) {
   path.clear();
   const PathCheck check = check_path(spec);
   if (!check.ok()) return check;
-  const double ds = kPathSpacing;
   const Vec2 f(std::cos(spec.heading), std::sin(spec.heading));
   const Vec2 l(-f.y(), f.x());
   switch (spec.kind) {
     case PathSpec::Kind::kLine:
     case PathSpec::Kind::kSine: {
-      const int n = static_cast<int>(std::ceil(spec.length / ds));
+      const int n = static_cast<int>(line_intervals(spec.length));
       for (int i = 0; i <= n; ++i) {
         const double x = spec.length * i / n;
         const double y = spec.kind == PathSpec::Kind::kSine
@@ -132,7 +135,7 @@ PathCheck build_path(const PathSpec& spec, Path& path) {
       // Through the origin heading +y: clockwise around (r, 0), then counter-clockwise
       // around (-r, 0).
       const double r = spec.radius;
-      const int n = static_cast<int>(std::ceil(2 * std::numbers::pi * r / ds));
+      const int n = static_cast<int>(circle_points(r));
       for (int loop = 0; loop < spec.loops; ++loop) {
         for (int i = 0; i < n; ++i) {
           const double a = std::numbers::pi - 2 * std::numbers::pi * i / n;
@@ -147,7 +150,7 @@ PathCheck build_path(const PathSpec& spec, Path& path) {
       break;
     }
     case PathSpec::Kind::kWaypoints:
-      append_spline(spec.waypoints.view(), spec.closed, spec.loops, ds, path);
+      append_spline(spec.waypoints.view(), spec.closed, spec.loops, path);
       break;
   }
   return check;

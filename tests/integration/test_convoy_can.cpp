@@ -19,36 +19,16 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "run_program.hpp"
+
 namespace {
 
 using nlohmann::json;
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out, err;
-};
+using convoy::test::Outcome;
 
-// Runs convoy-can with the arguments (no shell metacharacters in them), stdin from `input`.
 Outcome run(const std::string& args, const std::string& input = "") {
-  // Files of this process's own: ctest runs the tests of this binary in parallel.
-  const std::string dir = ::testing::TempDir() + "convoy_can_" + std::to_string(getpid()) + "_";
-  const std::string in_file = dir + "in.txt", err_file = dir + "err.txt";
-  std::ofstream(in_file) << input;
-  const std::string cmd = std::string(CONVOY_CAN_PATH) + " " + args + " <" + in_file + " 2>" + err_file;
-  Outcome r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::stringstream e;
-  e << std::ifstream(err_file).rdbuf();
-  r.err = e.str();
-  std::remove(in_file.c_str());
-  std::remove(err_file.c_str());
-  return r;
+  return convoy::test::run_program(CONVOY_CAN_PATH, args, input);
 }
 
 std::vector<std::string> lines(const std::string& s) {

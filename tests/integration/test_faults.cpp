@@ -15,33 +15,15 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "run_program.hpp"
+
 namespace {
 
 using nlohmann::json;
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out, err;
-};
+using convoy::test::Outcome;
 
-// Runs convoy-sim with the arguments (no shell metacharacters in them).
-Outcome run(const std::string& args) {
-  const std::string err_file = ::testing::TempDir() + "convoy_faults_" + std::to_string(getpid()) + "_err.txt";
-  const std::string cmd = std::string(CONVOY_SIM_PATH) + " " + args + " 2>" + err_file;
-  Outcome r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::stringstream e;
-  e << std::ifstream(err_file).rdbuf();
-  r.err = e.str();
-  std::remove(err_file.c_str());
-  return r;
-}
+Outcome run(const std::string& args) { return convoy::test::run_program(CONVOY_SIM_PATH, args); }
 
 // A folder of this process's own under the test temp dir.
 std::string temp_folder(const char* name) {

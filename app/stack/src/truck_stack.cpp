@@ -44,17 +44,17 @@ std::optional<control::NeighbourState> TruckStack<N>::predicted(const std::optio
   // instead of round the circle that angle draws; and a lead is taken to have braked at
   // the deceleration limit from the moment its report went stale.
   n.steer = 0.0;
-  n.x = control::BicycleKinematics<double>::step(n.x, Control(0.0, 0.0), params_.stale_after_s, wheelbase);
-  double rest = age - params_.stale_after_s;
+  // A follower goes straight on over its whole age; a lead until its report went stale.
+  n.x = control::BicycleKinematics<double>::step(n.x, Control(0.0, 0.0), is_lead ? params_.stale_after_s : age,
+                                                 wheelbase);
   if (is_lead) {
     const double decel = -params_.controller.vehicle.accel_min;
+    const double rest = age - params_.stale_after_s;
     const double braking = std::min(rest, std::max(0.0, n.x(control::kV)) / decel);
     if (braking > 1e-6) n.x = control::BicycleKinematics<double>::step(n.x, Control(-decel, 0.0), braking, wheelbase);
-    rest -= braking;
-    if (rest > 1e-6) n.x(control::kV) = 0.0;  // it stands
+    if (rest - braking > 1e-6) n.x(control::kV) = 0.0;  // it stands
     n.accel = -decel;  // ...and goes on braking over the controller's horizon
   }
-  if (rest > 1e-6) n.x = control::BicycleKinematics<double>::step(n.x, Control(0.0, 0.0), rest, wheelbase);
   return n;
 }
 
