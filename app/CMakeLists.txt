@@ -1,13 +1,22 @@
 # app: executables and, later, the runtime (task table, lock-free channels, profiler,
 # mode state machine, the per-truck stack).
+# The field log: its records defined once (schema, CDR encoder and decoder), a small MCAP
+# writer and reader. Plain C++: convoyd writes it, convoy-log and the tests read it.
+add_library(convoy_fieldlog fieldlog/src/mcap_writer.cpp fieldlog/src/mcap_reader.cpp fieldlog/src/field_log.cpp
+            fieldlog/src/log_file.cpp)
+add_library(convoy::fieldlog ALIAS convoy_fieldlog)
+target_include_directories(convoy_fieldlog PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fieldlog/include)
+target_link_libraries(convoy_fieldlog PRIVATE convoy_warnings)
+
 # The per-truck stack: one step function shared by the simulator and convoyd.
 # The truck: stack::Truck (truck.hpp) holds every decision a truck makes, over the
 # controller stacks (ours or the paper's base controller).
 add_library(convoy_stack stack/src/truck.cpp stack/src/mode_machine.cpp stack/src/truck_stack.cpp
-            stack/src/base_stack.cpp stack/src/any_stack.cpp)
+            stack/src/base_stack.cpp stack/src/any_stack.cpp stack/src/truck_record.cpp)
 add_library(convoy::stack ALIAS convoy_stack)
 target_include_directories(convoy_stack PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/stack/include)
-target_link_libraries(convoy_stack PUBLIC convoy::control convoy::hal convoy::config convoy::perception PRIVATE convoy_warnings)
+target_link_libraries(convoy_stack PUBLIC convoy::control convoy::hal convoy::config convoy::perception convoy::fieldlog
+                      PRIVATE convoy_warnings)
 
 add_executable(convoy-demo convoy_demo.cpp)
 target_link_libraries(convoy-demo PRIVATE convoy::control convoy::config CLI11::CLI11 convoy_warnings)
@@ -46,8 +55,17 @@ pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 # (tests/unit/test_hosts.cpp); main.cpp is the command line alone.
 add_library(convoy_convoyd STATIC convoyd/setup.cpp convoyd/run.cpp convoyd/report.cpp convoyd/control_task.cpp
             convoyd/hal_io_task.cpp convoyd/comms_task.cpp convoyd/guard_task.cpp convoyd/telemetry_task.cpp
-            convoyd/perception_task.cpp)
+            convoyd/perception_task.cpp convoyd/logger_task.cpp)
 target_include_directories(convoy_convoyd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The version the field log records: the project's and, in a git checkout, the commit
+# (read at configure time).
+execute_process(COMMAND git describe --always --dirty --tags WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE CONVOY_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT CONVOY_GIT_DESCRIBE)
+  set(CONVOY_GIT_DESCRIBE "no-git")
+endif()
+set_source_files_properties(convoyd/setup.cpp PROPERTIES COMPILE_DEFINITIONS
+                            "CONVOY_VERSION=\"${PROJECT_VERSION} (${CONVOY_GIT_DESCRIBE})\"")
 target_link_libraries(convoy_convoyd PUBLIC convoy::runtime convoy::comms convoy::stack convoy::sim convoy::config
                       convoy::hal_backends convoy::lidar convoy::perception convoy_alloc_hook PkgConfig::SYSTEMD
                       Threads::Threads PRIVATE convoy_warnings)
@@ -67,6 +85,15 @@ install(TARGETS convoy-launch RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 add_executable(convoy-station convoy_station.cpp)
 target_link_libraries(convoy-station PRIVATE convoy::comms convoy::runtime convoy::stack CLI11::CLI11 Threads::Threads convoy_warnings)
 install(TARGETS convoy-station RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# convoy-log: reads the field logs convoyd writes (info, metrics, export, plot, replay).
+add_library(convoy_logtool STATIC logtool/replay.cpp)
+target_include_directories(convoy_logtool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/logtool)
+target_link_libraries(convoy_logtool PUBLIC convoy::fieldlog convoy::stack convoy::sim convoy::config
+                      nlohmann_json::nlohmann_json PRIVATE convoy_warnings)
+add_executable(convoy-log logtool/main.cpp)
+target_link_libraries(convoy-log PRIVATE convoy_logtool CLI11::CLI11 convoy_warnings)
+install(TARGETS convoy-log RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # convoy-can: decode candump logs of VESC traffic, encode VESC commands for cansend.
 add_executable(convoy-can can/main.cpp can/decode_command.cpp can/encode_command.cpp can/frame_format.cpp)

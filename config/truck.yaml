@@ -77,3 +77,10 @@ perception:
   untrust_after_scans: 3   # [scans] N: scans in a row with a clear view and nothing where a neighbour says it is, before it is untrusted (DEGRADED), allowed [1, 100]
   trust_after_scans: 5     # [scans] M: scans in a row that see it again, before it is trusted, allowed [1, 1000]
   cloud_topic: convoy/points_masked  # the masked cloud's ROS 2 topic (rt/convoy/points_masked, sensor_msgs/PointCloud2, domain devices.odometry_domain). Every truck writes this topic: keep the estimators' domain off the mesh (or give each truck its own topic), or each estimator hears every truck's cloud
+
+# The field log: convoyd --log FILE.mcap or --log-dir DIR (the systemd unit's default, in
+# its state directory). convoy-log reads it (app/fieldlog/README.md).
+log:
+  rotate_mb: 256.0         # [MiB] start a new file (FILE.1.mcap, FILE.2.mcap, ...) once the current one is this large; 0: never, allowed [0, 100000]
+  rotate_s: 3600.0         # [s] ...or after this long; 0: never, allowed [0, 86400]
+  sync_s: 1.0              # [s] the log is synced to the disk (fdatasync) at least this often: the most a power cut loses, allowed [0.1, 10]

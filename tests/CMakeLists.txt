@@ -114,6 +114,8 @@ convoy_test(test_histogram LABELS unit SOURCES unit/test_histogram.cpp LIBS conv
 convoy_test(test_mode_machine LABELS unit SOURCES unit/test_mode_machine.cpp LIBS convoy::stack)
 convoy_test(test_stale_neighbours LABELS unit SOURCES unit/test_stale_neighbours.cpp LIBS convoy::stack)
 convoy_test(test_stall_guard LABELS unit SOURCES unit/test_stall_guard.cpp LIBS convoy::runtime convoy::stack)
+# The field log: records, CDR, the MCAP writer and reader.
+convoy_test(test_fieldlog LABELS unit fieldlog SOURCES unit/test_fieldlog.cpp LIBS convoy::fieldlog)
 # One truck, three hosts: the simulator's and convoyd's control task give identical commands.
 convoy_test(test_hosts LABELS hosts SOURCES unit/test_hosts.cpp LIBS convoy_convoyd convoy::sim)
 convoy_test(test_neighbour_table LABELS unit SOURCES unit/test_neighbour_table.cpp LIBS convoy::neighbours convoy_convoyd)

@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "convoy/control/bicycle_model.hpp"
+#include "convoy/fieldlog/records.hpp"
 #include "convoy/hal/lidar.hpp"
 #include "convoy/hal/types.hpp"
 #include "convoy/lockfree/seqlock.hpp"
@@ -39,12 +40,13 @@ struct LeaderIn {  // comms -> control (truck 1): the station's newest command
   std::int64_t recv_mono_ns = 0;
 };
 
-struct LogRecord {  // control -> telemetry: one control period, for the log file
-  double t;
-  std::uint8_t mode, reason, stack_mode, status;
-  std::int32_t iterations;
-  double px, py, yaw, v, cmd_speed, cmd_steer, ego_s, d_ref;
-  std::int64_t exec_ns;
+// comms -> logger: a mission the station sent, as offered to control (fixed size for the ring).
+struct MissionLog {
+  double t = 0.0;
+  std::uint32_t seq = 0;
+  bool accepted = false;
+  int n = 0;
+  std::array<double, fieldlog::kMaxMissionWaypoints> x{}, y{};
 };
 
 inline constexpr int kMaxPlan = 81;
@@ -82,7 +84,13 @@ struct Channels {
   lockfree::Seqlock<stack::NeighbourState> own;  // control -> comms: what we publish
   lockfree::Seqlock<LeaderIn> leader_cmd;        // comms -> control (truck 1)
   lockfree::TripleBuffer<stack::Mission> mission;  // comms -> control: a new mission (truck 1)
-  runtime::SpscRing<LogRecord, 4096> log;        // control -> telemetry
+  // The field log's streams, each to the logger task (app/fieldlog/records.hpp). A full
+  // ring drops the record and counts it; it never blocks its writer.
+  runtime::SpscRing<fieldlog::Period, 1024> log;              // control -> logger: every period
+  runtime::SpscRing<perception::ObstacleGrid, 4> grid_log;    // perception -> logger: every grid published
+  runtime::SpscRing<fieldlog::NeighbourRx, 1024> rx_log;      // DDS receive thread -> logger: every sample offered
+  runtime::SpscRing<fieldlog::StationCommand, 64> station_log;  // comms -> logger: every station command taken
+  runtime::SpscRing<MissionLog, 4> mission_log;               // comms -> logger: every mission offered
   lockfree::TripleBuffer<PlanSnapshot> plan;     // control -> telemetry
   lockfree::TripleBuffer<MaskedCloud> cloud;     // perception -> cloud_out
   lockfree::TripleBuffer<perception::ObstacleGrid> grid;  // perception -> control (the local planner's)
@@ -138,6 +146,16 @@ struct PerceptionCounters {
     std::atomic<bool> untrusted_now{false};
   };
   std::array<Side, 2> side;  // [perception::Side]
+};
+
+// The field log as the logger task keeps it, for the status line and the report.
+struct LogStatus {
+  std::atomic<bool> failed{false};        // a write failed: logging stopped, the truck drives on
+  std::array<char, 256> error{};          // why (written once, before `failed` is set)
+  std::atomic<std::uint64_t> records{0};  // messages written
+  std::atomic<std::uint64_t> bytes{0};    // in all files
+  std::atomic<std::uint32_t> files{0};    // files started (rotation)
+  std::atomic<std::uint64_t> dropped{0};  // records the real-time tasks could not hand over (full rings)
 };
 
 // Counters of things that went wrong or were refused, for the report.

@@ -12,6 +12,9 @@ namespace convoy::convoyd {
 
 namespace {
 
+static_assert(fieldlog::kMaxMissionWaypoints == static_cast<int>(control::kMaxWaypoints),
+              "the log carries every waypoint a mission may have");
+
 constexpr double kWireSpeedMax = 12.0;  // [m/s] the fastest any truck may be configured for
 
 struct Publisher {
@@ -97,6 +100,7 @@ struct StationInbox {
                        (cmd.kind == 0 || cmd.kind == 1);
     if (!valid) {
       p.faults.leader_commands_rejected.fetch_add(1, std::memory_order_relaxed);
+      log_command(p, 2);
       return;
     }
     // Beyond this truck's limits is clamped to them, not refused (the wire allows the
@@ -107,9 +111,28 @@ struct StationInbox {
       clamped_seq = cmd.seq;
       p.faults.leader_commands_clamped.fetch_add(1, std::memory_order_relaxed);
     }
+    log_command(p, clamped ? 1 : 0);
     p.ch.leader_cmd.store({static_cast<stack::LeaderCommand::Kind>(cmd.kind), std::min(cmd.target_speed, veh.speed_max),
                            std::clamp(cmd.steer, -veh.steer_max, veh.steer_max), runtime::now_ns()});
     if (cmd.kind == 0 && !cmd.waypoints.empty() && cmd.seq != mission_seq) offer_mission(p);
+  }
+
+  // To the field log: every command taken (re-sends too: the station repeats its
+  // newest command, and the log shows that it did).
+  void log_command(Process& p, std::uint8_t verdict) const {
+    if (!p.setup.field_log) return;
+    const std::int64_t now = runtime::now_ns();
+    fieldlog::StationCommand r;
+    r.t = p.seconds_since_start(now);
+    r.t_real_ns = runtime::realtime_ns();
+    r.seq = cmd.seq;
+    r.convoy_id = cmd.convoy_id;
+    r.kind = cmd.kind;
+    r.target_speed = cmd.target_speed;
+    r.steer = cmd.steer;
+    r.waypoints = static_cast<std::uint32_t>(cmd.waypoints.size());
+    r.verdict = verdict;
+    (void)p.ch.station_log.try_push(r);
   }
 
   // Waypoints through the same spline as scenario files; control gets a finished path.
@@ -128,10 +151,26 @@ struct StationInbox {
       // scenario file would be; the truck keeps the mission it has.
       ok = control::build_path(spec_, next.path).ok() && next.path.usable();
       next.seq = cmd.seq;
+      if (ok && p.setup.field_log) log_mission(p, true);  // before control can take it
       if (ok) p.ch.mission.publish();
     }
+    if (!ok && p.setup.field_log) log_mission(p, false);
     (ok ? p.faults.missions_received : p.faults.missions_rejected).fetch_add(1, std::memory_order_relaxed);
   }
+
+  void log_mission(Process& p, bool accepted) {
+    MissionLog& m = mission_log_;
+    m.t = p.seconds_since_start(runtime::now_ns());
+    m.seq = cmd.seq;
+    m.accepted = accepted;
+    m.n = static_cast<int>(std::min(cmd.waypoints.size(), m.x.size()));
+    for (std::size_t i = 0; i < static_cast<std::size_t>(m.n); ++i) {
+      m.x[i] = cmd.waypoints[i].first;
+      m.y[i] = cmd.waypoints[i].second;
+    }
+    (void)p.ch.mission_log.try_push(m);
+  }
+  MissionLog mission_log_{};
 };
 
 }  // namespace
@@ -161,7 +200,33 @@ void on_states(void* ctx, const comms::WireState* states, int n, std::int64_t re
   const double t = p.seconds_since_start(recv_mono);
   for (int k = 0; k < n; ++k) {
     const comms::WireState& m = states[k];
-    if (p.setup.table->offer(m, recv_mono, recv_real) != comms::NeighbourTable::Verdict::kAccepted) continue;
+    comms::Reject why = comms::Reject::kCount;
+    const comms::NeighbourTable::Verdict verdict = p.setup.table->offer(m, recv_mono, recv_real, &why);
+    if (p.setup.field_log) {
+      fieldlog::NeighbourRx r;
+      r.t = t;
+      r.t_real_ns = recv_real;
+      r.truck = m.truck;
+      r.convoy_id = m.convoy_id;
+      r.seq = m.seq;
+      r.verdict = static_cast<std::uint8_t>(verdict);
+      r.reason = verdict == comms::NeighbourTable::Verdict::kRejected ? static_cast<std::uint8_t>(why) : 255;
+      r.sample_age_s = static_cast<double>(recv_real - m.sample_time_ns) * 1e-9;
+      r.latency_s = static_cast<double>(recv_real - m.publish_time_ns) * 1e-9;
+      r.px = m.px;
+      r.py = m.py;
+      r.yaw = m.yaw;
+      r.speed = m.speed;
+      r.steer = m.steer;
+      r.accel = m.accel;
+      r.path_s = m.path_s;
+      r.target_speed = m.target_speed;
+      r.mode = m.mode;
+      r.faults = m.faults;
+      r.mission_seq = m.mission_seq;
+      (void)p.ch.rx_log.try_push(r);
+    }
+    if (verdict != comms::NeighbourTable::Verdict::kAccepted) continue;
     p.faults.link_latency.record(recv_real - m.publish_time_ns);
     const stack::HeardState heard{from_wire(m, t, recv_real), recv_mono - p.t0_ns};
     (m.truck + 1 == self ? p.ch.lead : p.ch.follow).store(heard);

@@ -111,19 +111,24 @@ void ControlTask::activate(std::int64_t release_ns) {
 
   const std::int64_t step0 = runtime::now_ns();
   const stack::TruckOutputs out = truck_.step(in);
+  const std::int64_t step_ns = runtime::now_ns() - step0;
   const stack::PlannerOutputs& po = out.stack.planner;
   if (po.checked) p_.planner.periods_checked.fetch_add(1, std::memory_order_relaxed);
   if (po.active) {
-    p_.planner.step_ns.record(runtime::now_ns() - step0);
+    p_.planner.step_ns.record(step_ns);
     p_.planner.periods_active.fetch_add(1, std::memory_order_relaxed);
     if (!po.path_found) p_.planner.periods_no_path.fetch_add(1, std::memory_order_relaxed);
   }
   if (out.mode_changed && out.mode == stack::RunMode::kPlanner) p_.planner.entries.fetch_add(1, std::memory_order_relaxed);
   if (out.mode_changed && out.previous == stack::RunMode::kSafeStop) reset_pending_ = 0;
-  record(out, t, release_ns);
+  Logged logged{in.new_mission != nullptr, in.new_mission ? in.new_mission->seq : 0u, control::view_valid(in.grid),
+                grid_ != nullptr ? grid_->seq : 0u, step_ns};
+  record(in, out, logged, release_ns);
 }
 
-void ControlTask::record(const stack::TruckOutputs& out, double t, std::int64_t release_ns) {
+void ControlTask::record(const stack::TruckInputs& in, const stack::TruckOutputs& out, const Logged& logged,
+                         std::int64_t release_ns) {
+  const double t = in.t;
   Channels& ch = p_.ch;
   if (out.mode_changed) {
     const std::size_t k = ch.mode_change_count.load(std::memory_order_relaxed);
@@ -142,11 +147,22 @@ void ControlTask::record(const stack::TruckOutputs& out, double t, std::int64_t 
   ch.plan.publish();
 
   const std::int64_t end = runtime::now_ns();
-  const stack::StackOutputs& so = out.stack;
-  const hal::Odometry& o = ego_.odom;
-  (void)ch.log.try_push({t, static_cast<std::uint8_t>(out.mode), static_cast<std::uint8_t>(out.reason),
-                         static_cast<std::uint8_t>(so.mode), static_cast<std::uint8_t>(so.status), so.iterations, o.px,
-                         o.py, o.yaw, o.v, out.cmd.speed, out.cmd.steer, so.ego_s, so.d_ref_lead, end - release_ns});
+  if (p_.setup.logging()) {
+    // The period's record, by copy into the logger's ring: no allocation, no I/O here.
+    fieldlog::Period& r = period_;
+    stack::record_inputs(in, r);
+    stack::record_outputs(out, std::span<const control::State>(ps.x.data(), static_cast<std::size_t>(ps.n)), r);
+    r.t_real_ns = runtime::realtime_ns();
+    r.period = period_count_;
+    r.mission_taken = logged.mission_taken;
+    r.mission_seq = logged.mission_seq;
+    r.grid_used = logged.grid_used;
+    r.grid_seq = logged.grid_used ? logged.grid_seq : 0;
+    r.step_ns = logged.step_ns;
+    r.exec_ns = end - release_ns;
+    (void)ch.log.try_push(r);  // full: dropped and counted (the logger reports it)
+  }
+  ++period_count_;
   ch.hb_release_ns.store(release_ns, std::memory_order_release);
   ch.hb_end_ns.store(end, std::memory_order_release);
 }

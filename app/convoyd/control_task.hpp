@@ -1,10 +1,11 @@
 #pragma once
 // The control task: once per control period, gathers the truck's inputs from the
 // channels, calls stack::Truck::step (the same object the simulator runs), and hands the
-// command to hal_io, the state to comms and the record to telemetry. A class so that
+// command to hal_io, the state to comms and the record to the logger. A class so that
 // tests can drive single activations without threads (tests/unit/test_hosts.cpp).
 #include <cstdint>
 
+#include "convoy/stack/truck_record.hpp"
 #include "convoyd/process.hpp"
 
 namespace convoy::convoyd {
@@ -19,7 +20,16 @@ class ControlTask {
  private:
   stack::NeighbourInput neighbour(lockfree::Seqlock<stack::HeardState>& ch, int index);
   void inject_faults(double t);
-  void record(const stack::TruckOutputs& out, double t, std::int64_t release_ns);
+  // What the period's log record names by reference, and the step's own time.
+  struct Logged {
+    bool mission_taken;
+    std::uint32_t mission_seq;
+    bool grid_used;
+    std::uint64_t grid_seq;
+    std::int64_t step_ns;
+  };
+  void record(const stack::TruckInputs& in, const stack::TruckOutputs& out, const Logged& logged,
+              std::int64_t release_ns);
 
   Process& p_;
   stack::Truck& truck_;
@@ -30,6 +40,8 @@ class ControlTask {
   int reset_pending_ = 0;
   bool stall_injected_ = false, alloc_injected_ = false;
   const perception::ObstacleGrid* grid_ = nullptr;  // the grid slot read last (the reader's)
+  fieldlog::Period period_{};      // the log record, filled in place (it is large for the stack)
+  std::uint64_t period_count_ = 0;
 };
 
 }  // namespace convoy::convoyd

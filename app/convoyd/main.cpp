@@ -40,7 +40,11 @@ int main(int argc, char** argv) {
       ->check(runtime::finite_in(0.0, 86400.0, "s"));
   app.add_option("--profile-json", o.profile_json, "write the timing figures and run summary as JSON")
       ->check(runtime::writable_file());
-  app.add_option("--log", o.log_file, "write one CSV record per control period")->check(runtime::writable_file());
+  app.add_option("--log", o.log_file,
+                 "FILE.mcap: write the field log (every period's inputs and outputs, mode changes, neighbour samples, "
+                 "grids, counters; convoy-log reads it); FILE.csv: one line per control period")
+      ->check(runtime::writable_file());
+  app.add_option("--log-dir", o.log_dir, "write the field log into DIR as convoyd-truck<k>-<UTC start>.mcap");
   app.add_flag("--status", o.status, "print a status line every second (stderr)");
   app.add_option("--seed", o.seed, "mock HAL noise seed")->capture_default_str()->check(runtime::whole_in(0, 1ull << 53));
   app.add_option("--inject-stall", o.inject_stall,
@@ -62,6 +66,7 @@ int main(int argc, char** argv) {
                  "fault injection: start-up takes MS ms longer, after the HAL is configured (a device slow to "
                  "answer); SIGTERM must still stop it")
       ->check(runtime::finite_in(0.0, 3.6e6, "ms"));
+  for (int k = 0; k < argc; ++k) o.command_line += (k ? " " : "") + std::string(argv[k]);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

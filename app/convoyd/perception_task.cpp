@@ -71,7 +71,12 @@ void perception_task(Process& p) {
     if (r.mask.status == perception::MaskStatus::kOk) p.ch.cloud.publish();
     // Only a usable grid goes on: control keeps the last good one until it is too old
     // (a single bad scan must not drop the planner out of an avoidance manoeuvre).
-    if (grid.valid()) p.ch.grid.publish();
+    if (grid.valid()) {
+      // To the field log first (a copy into its ring), so that every grid control can
+      // take is in the log; then to control.
+      if (su.field_log) (void)p.ch.grid_log.try_push(grid);
+      p.ch.grid.publish();
+    }
 
     NeighbourTrust trust;
     trust.scan_seq = scan.seq;

@@ -12,6 +12,7 @@
 #include "convoy/comms/neighbour_table.hpp"
 #include "convoy/config/truck_config.hpp"
 #include "convoy/control/path.hpp"
+#include "convoy/fieldlog/field_log.hpp"
 #include "convoy/hal/backend.hpp"
 #include "convoy/hal/lidar/vlp16_driver.hpp"
 #include "convoy/perception/pipeline.hpp"
@@ -48,7 +49,9 @@ struct Setup {
   struct FileCloser {
     void operator()(std::FILE* f) const { std::fclose(f); }
   };
-  std::unique_ptr<std::FILE, FileCloser> log;  // telemetry's; null without --log
+  std::unique_ptr<std::FILE, FileCloser> log;  // the logger's CSV (--log FILE.csv); null otherwise
+  std::unique_ptr<fieldlog::FieldLogWriter> field_log;  // the logger's MCAP (--log FILE.mcap, --log-dir); null otherwise
+  [[nodiscard]] bool logging() const { return log != nullptr || field_log != nullptr; }
   bool status = false;
   std::unique_ptr<comms::DdsLink> link;        // null with --comms off
   std::string dds_config_uri;                  // the link's Cyclone configuration, with the receive thread's scheduling
@@ -74,6 +77,7 @@ struct Process {
   FaultCounters faults;
   PerceptionCounters perception;
   PlannerCounters planner;
+  LogStatus log;
   std::atomic<Lifecycle> life{Lifecycle::kStarting};
   std::atomic<int> tasks_ready{0};
   std::int64_t t0_ns = 0;       // CLOCK_MONOTONIC at mission time 0, set before kRunning

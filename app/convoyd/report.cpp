@@ -68,6 +68,15 @@ void print_summary(const Process& p, const RunFacts& f) {
     std::printf("  %8.3f s  %s -> %s (%s)\n", m.t, stack::to_string(m.from), stack::to_string(m.to),
                 stack::to_string(m.reason));
   }
+  if (p.setup.field_log) {
+    const LogStatus& ls = p.log;
+    const auto& files = p.setup.field_log->files();
+    std::printf("field log: %llu records, %.2f MB in %zu file(s) from %s, %llu dropped%s%s\n",
+                static_cast<unsigned long long>(ls.records.load()), static_cast<double>(ls.bytes.load()) * 1e-6,
+                files.size(), files.empty() ? "-" : files.front().c_str(),
+                static_cast<unsigned long long>(ls.dropped.load()), ls.failed.load() ? "; STOPPED: " : "",
+                ls.failed.load() ? ls.error.data() : "");
+  }
   if (p.setup.lidar) {
     const PerceptionCounters& c = p.perception;
     const hal::lidar::Vlp16Counts lc = p.setup.lidar->counts();
@@ -239,6 +248,19 @@ json profile_json(const Process& p, const RunFacts& f, const std::vector<runtime
   }
   j["hal"] = su.backend->name();
   j["log_dropped"] = p.ch.log.dropped();
+  if (su.field_log) {
+    const LogStatus& ls = p.log;
+    const bool failed = ls.failed.load();
+    j["log"] = {{"format", "mcap"},
+                {"files", su.field_log->files()},
+                {"records", ls.records.load()},
+                {"bytes", ls.bytes.load()},
+                {"dropped", ls.dropped.load()},
+                {"failed", failed},
+                {"error", failed ? json(std::string(ls.error.data())) : json(nullptr)}};
+  } else if (su.log) {
+    j["log"] = {{"format", "csv"}, {"dropped", p.ch.log.dropped()}};
+  }
   j["seqlock_misses"] = p.faults.seqlock_misses.load();  // ego reads that gave no consistent copy
   j["hal_send_errors"] = p.faults.hal_send_errors.load();
   j["nonfinite_commands"] = su.truck->counters().nonfinite_commands + p.faults.nonfinite_at_hal.load();

@@ -22,7 +22,8 @@
 // Cyclone's receive thread (the reader's listener), not through this task.
 // Phases: hal_io releases first and publishes a fresh ego state; control follows 1 ms
 // later, so it neither queues behind hal_io nor works on a 5 ms old sample; the guard
-// checks half a hal_io period later, away from both.
+// checks half a hal_io period later, away from both. telemetry and the logger run
+// SCHED_OTHER wherever there is room.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -33,8 +34,8 @@ namespace convoy::convoyd {
 
 struct Process;
 
-enum class TaskId : std::uint8_t { kGuard, kHalIo, kControl, kPerception, kComms, kCloudOut, kTelemetry };
-inline constexpr std::size_t kTaskCount = 7;
+enum class TaskId : std::uint8_t { kGuard, kHalIo, kControl, kPerception, kComms, kCloudOut, kTelemetry, kLogger };
+inline constexpr std::size_t kTaskCount = 8;
 
 // The task functions (one file each): set up, then run periodic() until the process stops.
 void guard_task(Process& p);
@@ -44,6 +45,7 @@ void perception_task(Process& p);
 void comms_task(Process& p);
 void cloud_out_task(Process& p);
 void telemetry_task(Process& p);
+void logger_task(Process& p);
 
 struct Task {
   TaskId id;
@@ -85,7 +87,14 @@ inline constexpr std::array<Task, kTaskCount> kSchedule{{
      .realtime_path = false},
     {.id = TaskId::kTelemetry, .run = &telemetry_task,
      .spec = {.name = "telemetry", .period_ns = 100'000'000, .priority = 0, .cpu = -1, .budget_ns = 0,
-              .offset_ns = 50'000'000, .does = "drains log records to the log file, systemd watchdog, status line"},
+              .offset_ns = 50'000'000, .does = "systemd watchdog, status line"},
+     .realtime_path = false},
+    // Its own thread, so that a slow disk (an SD card's fdatasync can take 100s of ms)
+    // delays the log and never the watchdog.
+    {.id = TaskId::kLogger, .run = &logger_task,
+     .spec = {.name = "logger", .period_ns = 100'000'000, .priority = 0, .cpu = -1, .budget_ns = 0,
+              .offset_ns = 75'000'000,
+              .does = "drains the field log's rings, encodes and writes the log (MCAP or CSV), syncs and rotates it"},
      .realtime_path = false},
 }};
 

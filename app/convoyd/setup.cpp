@@ -5,7 +5,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <chrono>
+#include <ctime>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <numbers>
 #include <thread>
 
@@ -70,14 +73,9 @@ Injection parse_injection(const Options& o) {
 
 // The truck's policy and controller; its path is the scenario's where it knows it.
 void make_truck(Setup& su) {
-  const auto& rp = su.cfg.runtime;
   su.mission = std::make_unique<control::Path>();
   control::build_path(su.scenario.path, *su.mission);
-  stack::StackParams sp;
-  sp.controller = su.cfg.controller;
-  const bool knows_path = rp.truck_index == 1 || su.scenario.path_known_to_followers;
-  su.truck = std::make_unique<stack::Truck>(stack::truck_params(rp), su.cfg.controller,
-                                            stack::make_convoy_stack(sp, knows_path ? su.mission.get() : nullptr));
+  su.truck = stack::make_truck(su.cfg, su.scenario.path_known_to_followers, su.mission.get());
 }
 
 std::string available_backends() {
@@ -250,14 +248,74 @@ void open_cloud_writer(Setup& su) {
   }
 }
 
-void open_log(const std::string& path, Setup& su) {
+bool ends_with(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream os;
+  os << f.rdbuf();
+  return os.str();
+}
+
+// --log-dir: convoyd-truck<k>-<UTC start>.mcap, never an earlier run's name.
+std::string log_dir_file(const std::string& dir, int truck) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw StartupError{"--log-dir " + dir + ": cannot create it (" + ec.message() + ")"};
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &utc);
+  const std::string stem = dir + "/convoyd-truck" + std::to_string(truck) + "-" + stamp;
+  std::string path = stem + ".mcap";
+  for (int k = 1; std::filesystem::exists(path); ++k) path = stem + "-" + std::to_string(k) + ".mcap";
+  return path;
+}
+
+void open_log(const Options& o, Setup& su) {
+  if (!o.log_file.empty() && !o.log_dir.empty()) throw StartupError{"--log and --log-dir: give one of them"};
+  std::string path = o.log_file;
+  if (!o.log_dir.empty()) path = log_dir_file(o.log_dir, su.cfg.runtime.truck_index);
   if (path.empty()) return;
-  su.log.reset(std::fopen(path.c_str(), "w"));
-  if (!su.log) throw StartupError{path + ": cannot open log file (" + std::strerror(errno) + ")"};
-  su.log_buffer.resize(1 << 20);
-  std::setvbuf(su.log.get(), su.log_buffer.data(), _IOFBF, su.log_buffer.size());
-  std::fprintf(su.log.get(), "t,mode,reason,stack_mode,solve_status,iterations,px,py,yaw,v,cmd_speed,cmd_steer,"
-                             "ego_s,d_ref_lead,exec_us\n");
+  if (ends_with(path, ".csv")) {
+    su.log.reset(std::fopen(path.c_str(), "w"));
+    if (!su.log) throw StartupError{path + ": cannot open log file (" + std::strerror(errno) + ")"};
+    su.log_buffer.resize(1 << 20);
+    std::setvbuf(su.log.get(), su.log_buffer.data(), _IOFBF, su.log_buffer.size());
+    std::fprintf(su.log.get(), "t,mode,reason,stack_mode,solve_status,iterations,px,py,yaw,v,cmd_speed,cmd_steer,"
+                               "ego_s,d_ref_lead,exec_us\n");
+    return;
+  }
+  if (!ends_with(path, ".mcap")) {
+    throw StartupError{"--log " + path + ": name it FILE.mcap (the field log, convoy-log reads it) or FILE.csv "
+                       "(one line per control period)"};
+  }
+  const auto& rp = su.cfg.runtime;
+  fieldlog::FieldLogOptions lo;
+  lo.path = path;
+  lo.rotate_s = su.cfg.log.rotate_s;
+  lo.rotate_bytes = static_cast<std::uint64_t>(su.cfg.log.rotate_mb * 1024.0 * 1024.0);
+  lo.sync_s = su.cfg.log.sync_s;
+  lo.run = {{"version", CONVOY_VERSION},
+            {"truck_index", std::to_string(rp.truck_index)},
+            {"convoy_size", std::to_string(rp.convoy_size)},
+            {"convoy_id", std::to_string(su.convoy_id)},
+            {"hal", o.hal.empty() ? su.cfg.hal : o.hal},
+            {"control_period_ns", std::to_string(su.control_period_ns)},
+            {"truck_file", su.cfg.source},
+            {"controller_file", su.cfg.controller_file},
+            {"scenario_file", o.scenario_file},
+            {"command_line", o.command_line},
+            {"started_utc_ns", std::to_string(runtime::realtime_ns())}};
+  // The files as they were read: replay rebuilds the truck from exactly these.
+  lo.config = {{"truck.yaml", read_text(su.cfg.source)},
+               {"controller.yaml", read_text(su.cfg.controller_file)},
+               {"scenario.yaml", read_text(o.scenario_file)}};
+  su.field_log = std::make_unique<fieldlog::FieldLogWriter>();
+  if (!su.field_log->open(lo, runtime::now_ns())) throw StartupError{su.field_log->error()};
 }
 
 }  // namespace
@@ -279,7 +337,7 @@ Setup init(const Options& o) {
   if (o.inject_slow_start_ms > 0.0) {
     std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(o.inject_slow_start_ms));
   }
-  open_log(o.log_file, su);  // last: an earlier start-up error must not truncate an existing log
+  open_log(o, su);  // last: an earlier start-up error must not truncate an existing log
   return su;
 }
 

@@ -18,7 +18,9 @@ struct Options {
   std::string scenario_file = std::string(CONVOY_CONFIG_DIR) + "/scenarios/infinity.yaml";
   double profile_s = 0.0;
   std::string profile_json;
-  std::string log_file;
+  std::string log_file;          // FILE.mcap: the field log; FILE.csv: one line per control period
+  std::string log_dir;           // a new field log in DIR, named by truck and start time
+  std::string command_line;      // for the log's metadata
   bool status = false;
   std::uint64_t seed = 1;
   int truck = 0;                 // > 0 overrides truck.index

@@ -1,5 +1,5 @@
-// The telemetry task, not real-time: drains the log ring to the log file, prints the
-// status line, and pets the systemd watchdog while the control task is alive.
+// The telemetry task, not real-time: prints the status line and pets the systemd
+// watchdog while the control task is alive. (The log is the logger task's.)
 #include <systemd/sd-daemon.h>
 
 #include <cstdio>
@@ -9,13 +9,6 @@
 namespace convoy::convoyd {
 
 namespace {
-
-void write_record(std::FILE* f, const LogRecord& r) {
-  std::fprintf(f, "%.3f,%s,%s,%u,%u,%d,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f,%.3f,%.3f,%.1f\n", r.t,
-               stack::to_string(static_cast<stack::RunMode>(r.mode)),
-               stack::to_string(static_cast<stack::ModeReason>(r.reason)), r.stack_mode, r.status, r.iterations, r.px,
-               r.py, r.yaw, r.v, r.cmd_speed, r.cmd_steer, r.ego_s, r.d_ref, static_cast<double>(r.exec_ns) * 1e-3);
-}
 
 void print_status(Process& p, std::int64_t release, const PlanSnapshot* plan, bool new_plan) {
   EgoSample e;
@@ -30,22 +23,21 @@ void print_status(Process& p, std::int64_t release, const PlanSnapshot* plan, bo
                new_plan ? "" : " (old)", static_cast<long long>(cs.wakeup.percentile_us(0.99)),
                static_cast<long long>(cs.exec.percentile_us(0.99)),
                static_cast<unsigned long long>(cs.missed_deadlines.load()));
+  if (p.log.failed.load(std::memory_order_acquire)) {
+    std::fprintf(stderr, "convoyd: field log STOPPED (%s); the truck drives on\n", p.log.error.data());
+  } else if (p.setup.field_log) {
+    std::fprintf(stderr, "convoyd: field log %llu records, %.1f MB in %u file(s), %llu dropped\n",
+                 static_cast<unsigned long long>(p.log.records.load()), static_cast<double>(p.log.bytes.load()) * 1e-6,
+                 p.log.files.load(), static_cast<unsigned long long>(p.log.dropped.load()));
+  }
 }
 
 }  // namespace
 
 void telemetry_task(Process& p) {
-  std::FILE* log = p.setup.log.get();
   std::int64_t last_status = 0;
   const bool watchdog = sd_watchdog_enabled(0, nullptr) > 0;
-  auto drain = [&] {
-    LogRecord r;
-    while (p.ch.log.try_pop(r)) {
-      if (log) write_record(log, r);
-    }
-  };
   periodic(p, TaskId::kTelemetry, task(TaskId::kTelemetry).spec.period_ns, [&](std::int64_t release) {
-    drain();
     if (watchdog && release - p.ch.hb_end_ns.load(std::memory_order_acquire) < 500'000'000) {
       sd_notify(0, "WATCHDOG=1");
     }
@@ -56,8 +48,6 @@ void telemetry_task(Process& p) {
       print_status(p, release, plan, new_plan);
     }
   });
-  drain();
-  if (log) std::fflush(log);
 }
 
 }  // namespace convoy::convoyd

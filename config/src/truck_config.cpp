@@ -113,6 +113,14 @@ const BasicParamSpec<R> kTruckSchema[] = {
      [](R& p, const double* v) { p.perception.untrust_after_scans = static_cast<int>(v[0]); }},
     {"perception.trust_after_scans", 1, true, 1, 1000, "scans", "M: scans in a row that see it again, before it is trusted",
      [](R& p, const double* v) { p.perception.trust_after_scans = static_cast<int>(v[0]); }},
+    // The field log (convoyd --log FILE.mcap, --log-dir).
+    {"log.rotate_mb", 1, false, 0.0, 1e5, "MiB", "start a new log file once the current one is this large (0: never)",
+     [](R& p, const double* v) { p.log.rotate_mb = v[0]; }},
+    {"log.rotate_s", 1, false, 0.0, 86400.0, "s", "start a new log file after this long (0: never)",
+     [](R& p, const double* v) { p.log.rotate_s = v[0]; }},
+    {"log.sync_s", 1, false, 0.1, 10.0, "s",
+     "the log is synced to the disk (fdatasync) at least this often: what a power cut may lose",
+     [](R& p, const double* v) { p.log.sync_s = v[0]; }},
 };
 
 // Keys whose values are names, not numbers: required, a non-empty string each.
@@ -156,7 +164,8 @@ const char* const kOtherKeys[] = {"controller_file",        "hal",
 
 std::span<const BasicParamSpec<TruckConfig>> truck_schema() { return kTruckSchema; }
 
-TruckConfig parse_truck_config(const std::string& text, const std::string& source) {
+TruckConfig parse_truck_config(const std::string& text, const std::string& source,
+                               const std::string* controller_text) {
   const yaml::Document doc = yaml::Document::parse(text, source);
   if (!doc.root().IsMap()) doc.fail("expected a map with controller_file, truck and runtime");
 
@@ -199,7 +208,8 @@ TruckConfig parse_truck_config(const std::string& text, const std::string& sourc
   std::filesystem::path p(cf.Scalar());
   if (p.is_relative()) p = std::filesystem::path(source).parent_path() / p;
   c.controller_file = p.lexically_normal().string();
-  c.controller = load_controller_config(c.controller_file);
+  c.controller = controller_text ? parse_controller_config(*controller_text, c.controller_file)
+                                 : load_controller_config(c.controller_file);
   // The planner's cell-to-path lookup holds for grid cells up to its maximum; a coarser
   // grid would make it find no path and stop the truck in front of every obstacle.
   const auto& lp = c.controller.planner.paths;

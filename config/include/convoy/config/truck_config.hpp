@@ -96,6 +96,14 @@ struct PerceptionParams {
   bool operator==(const PerceptionParams&) const = default;
 };
 
+// The field log convoyd writes (app/fieldlog).
+struct LogParams {
+  double rotate_mb = 256.0;  // a new file once the current one is this large [MiB]; 0: never
+  double rotate_s = 3600.0;  // ...or after this long [s]; 0: never
+  double sync_s = 1.0;       // fdatasync at least this often [s]: what a power cut may lose
+  bool operator==(const LogParams&) const = default;
+};
+
 struct TruckConfig {
   std::string source;           // the file read
   std::string controller_file;  // resolved path of the controller parameter file
@@ -106,6 +114,7 @@ struct TruckConfig {
   DeviceParams devices;
   LidarParams lidar;
   PerceptionParams perception;
+  LogParams log;
   control::ControllerParams controller;
 };
 
@@ -113,6 +122,9 @@ struct TruckConfig {
 
 // Reads the truck file and the controller file it names (relative to the truck file).
 [[nodiscard]] TruckConfig load_truck_config(const std::string& path);
-[[nodiscard]] TruckConfig parse_truck_config(const std::string& text, const std::string& source);
+// `controller_text`: the controller file's text, read instead of the file the truck file
+// names (convoy-log replay: the files as the log recorded them).
+[[nodiscard]] TruckConfig parse_truck_config(const std::string& text, const std::string& source,
+                                             const std::string* controller_text = nullptr);
 
 }  // namespace convoy::config

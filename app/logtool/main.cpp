@@ -1,0 +1,111 @@
+// convoy-log: reads convoyd's field logs (MCAP, app/fieldlog).
+//
+//   convoy-log replay FILE... [--json] [--controller FILE]
+//
+// Exit status: 0 done (for replay: no mismatch), 1 replay found a mismatch, 2 a file
+// that cannot be read or a bad command line.
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "convoy/fieldlog/log_file.hpp"
+#include "convoy/stack/mode_machine.hpp"
+#include "replay.hpp"
+
+namespace {
+
+using namespace convoy;
+
+std::vector<fieldlog::LogFile> read_all(const std::vector<std::string>& files) {
+  std::vector<fieldlog::LogFile> logs;
+  for (const auto& f : files) {
+    logs.push_back(fieldlog::read_log(f));
+    const fieldlog::LogFile& l = logs.back();
+    if (l.read.truncated) std::fprintf(stderr, "convoy-log: %s: %s; read up to there\n", f.c_str(), l.read.problem.c_str());
+    for (const auto& t : l.foreign_schemas) {
+      std::fprintf(stderr, "convoy-log: %s: channel %s was written by a build whose record differs: not read\n",
+                   f.c_str(), t.c_str());
+    }
+    if (l.decode_errors) {
+      std::fprintf(stderr, "convoy-log: %s: %llu messages not decoded, the first: %s\n", f.c_str(),
+                   static_cast<unsigned long long>(l.decode_errors), l.first_decode_error.c_str());
+    }
+  }
+  return logs;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(path + ": cannot read");
+  std::ostringstream os;
+  os << f.rdbuf();
+  return os.str();
+}
+
+int replay(const std::vector<std::string>& files, bool json, const std::string& controller) {
+  logtool::ReplayOptions o;
+  if (!controller.empty()) {
+    o.controller_text = read_text(controller);
+    o.controller_source = controller;
+  }
+  const logtool::ReplayResult r = logtool::replay(read_all(files), o);
+  if (json) {
+    std::printf("%s\n", logtool::to_json(r).dump(2).c_str());
+  } else {
+    std::printf("replayed %llu periods (recorded by %s, controller from %s): %llu command mismatches, %llu mode "
+                "mismatches\n",
+                static_cast<unsigned long long>(r.records), r.recorded_version.c_str(), r.controller_source.c_str(),
+                static_cast<unsigned long long>(r.mismatches), static_cast<unsigned long long>(r.mode_mismatches));
+    if (r.first_mismatch) {
+      const auto& m = *r.first_mismatch;
+      std::printf("first at period %llu (t = %.3f s): recorded %.17g m/s, %.17g rad (%s); replayed %.17g m/s, %.17g "
+                  "rad (%s)\n",
+                  static_cast<unsigned long long>(m.period), m.t, m.recorded_speed, m.recorded_steer,
+                  stack::to_string(static_cast<stack::RunMode>(m.recorded_mode)), m.replayed_speed, m.replayed_steer,
+                  stack::to_string(static_cast<stack::RunMode>(m.replayed_mode)));
+    }
+    if (r.gaps) {
+      std::printf("%llu periods missing from the log (dropped), the first after period %llu: exact only before it\n",
+                  static_cast<unsigned long long>(r.gaps), static_cast<unsigned long long>(*r.first_gap));
+    }
+    if (r.missing_grids || r.missing_missions) {
+      std::printf("%llu grids and %llu missions the truck was given are not in the log\n",
+                  static_cast<unsigned long long>(r.missing_grids), static_cast<unsigned long long>(r.missing_missions));
+    }
+  }
+  return r.mismatches == 0 && r.mode_mismatches == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"convoy-log: reads convoyd's field logs (MCAP)"};
+  app.require_subcommand(1);
+
+  std::vector<std::string> replay_files;
+  bool replay_json = false;
+  std::string replay_controller;
+  auto* rp = app.add_subcommand(
+      "replay", "feed the recorded inputs through the truck step and compare every command with the recorded one");
+  rp->add_option("files", replay_files, "the log (and its rotated files, in order)")->required()->check(CLI::ExistingFile);
+  rp->add_flag("--json", replay_json, "print JSON: records, mismatches, first_mismatch, ...");
+  rp->add_option("--controller", replay_controller, "replay with this controller file instead of the logged one")
+      ->check(CLI::ExistingFile);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    if (*rp) return replay(replay_files, replay_json, replay_controller);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "convoy-log: %s\n", e.what());
+    return 2;
+  }
+  return 2;
+}
