@@ -141,13 +141,15 @@ set_tests_properties(convoy_can.encode_pipes_into_decode PROPERTIES LABELS cli
 
 # convoyd as a process. The soak and the allocation proof carry the label realtime.
 add_executable(test_convoyd integration/test_convoyd.cpp)
-target_link_libraries(test_convoyd PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy::comms convoy_warnings)
+target_link_libraries(test_convoyd PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy::comms convoy::fieldlog
+                      convoy_warnings)
 # A neighbour that exists only on the wire, for the LiDAR check across processes.
 add_executable(phantom_truck support/phantom_truck.cpp)
 target_link_libraries(phantom_truck PRIVATE convoy::comms CLI11::CLI11 convoy_warnings)
 target_compile_definitions(test_convoyd PRIVATE CONVOYD_PATH="$<TARGET_FILE:convoyd>" CONVOY_CAN_PATH="$<TARGET_FILE:convoy-can>"
+                           CONVOY_LOG_PATH="$<TARGET_FILE:convoy-log>"
                            PHANTOM_TRUCK_PATH="$<TARGET_FILE:phantom_truck>" CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-add_dependencies(test_convoyd convoyd convoy-can phantom_truck)
+add_dependencies(test_convoyd convoyd convoy-can convoy-log phantom_truck)
 # Registered from the source at configure time, not discovered: the process tests carry
 # two labels (cli, fault), and gtest_discover_tests splits a list-valued LABELS into
 # separate properties whatever the escaping.

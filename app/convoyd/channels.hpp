@@ -91,6 +91,7 @@ struct Channels {
   runtime::SpscRing<fieldlog::NeighbourRx, 1024> rx_log;      // DDS receive thread -> logger: every sample offered
   runtime::SpscRing<fieldlog::StationCommand, 64> station_log;  // comms -> logger: every station command taken
   runtime::SpscRing<MissionLog, 4> mission_log;               // comms -> logger: every mission offered
+  runtime::SpscRing<fieldlog::CanFrame, 1024> can_log;        // hal_io (the CAN bus) -> logger: every frame
   lockfree::TripleBuffer<PlanSnapshot> plan;     // control -> telemetry
   lockfree::TripleBuffer<MaskedCloud> cloud;     // perception -> cloud_out
   lockfree::TripleBuffer<perception::ObstacleGrid> grid;  // perception -> control (the local planner's)

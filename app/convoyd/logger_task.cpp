@@ -73,6 +73,8 @@ class Logger {
     while (p_.ch.grid_log.try_pop(grid_in_)) grid(grid_in_);
     MissionLog m;
     while (p_.ch.mission_log.try_pop(m)) mission(m);
+    fieldlog::CanFrame cf;
+    while (p_.ch.can_log.try_pop(cf)) write(cf, real_ns(p_, cf.t));
     fieldlog::StationCommand sc;
     while (p_.ch.station_log.try_pop(sc)) write(sc, static_cast<std::uint64_t>(sc.t_real_ns));
     fieldlog::NeighbourRx rx;
@@ -160,7 +162,7 @@ class Logger {
   std::uint64_t dropped() const {
     const Channels& ch = p_.ch;
     return ch.log.dropped() + ch.grid_log.dropped() + ch.rx_log.dropped() + ch.station_log.dropped() +
-           ch.mission_log.dropped();
+           ch.mission_log.dropped() + ch.can_log.dropped();
   }
 
   void counters(double t, bool force) {
@@ -232,6 +234,19 @@ class Logger {
 };
 
 }  // namespace
+
+void CanLogTap::on_frame(std::uint32_t id, std::uint8_t len, const std::uint8_t* data, std::int64_t t_mono_ns,
+                         bool received) noexcept {
+  Process* p = process.load(std::memory_order_acquire);
+  if (!p) return;  // configure and activate: before the mission clock starts
+  fieldlog::CanFrame f;
+  f.t = p->seconds_since_start(t_mono_ns);
+  f.id = id;
+  f.dlc = len;
+  f.rx = received ? 1 : 0;
+  for (std::size_t k = 0; k < f.data.size() && k < len; ++k) f.data[k] = data[k];
+  (void)p->ch.can_log.try_push(f);
+}
 
 void logger_task(Process& p) {
   auto logger = std::make_unique<Logger>(p);  // holds a grid: too large for the thread's stack

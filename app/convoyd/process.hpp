@@ -30,6 +30,14 @@ struct Injection {
 };
 
 struct Process;
+// The motor controller's CAN frames into the field log: hal_io's bus calls it, it copies
+// the frame into the logger's ring. Made before the backend; finds the process once it runs.
+struct CanLogTap final : hal::CanTap {
+  std::atomic<Process*> process{nullptr};
+  void on_frame(std::uint32_t id, std::uint8_t len, const std::uint8_t* data, std::int64_t t_mono_ns,
+                bool received) noexcept override;
+};
+
 // Where Cyclone's receive callback finds the process: made before the link (a stable
 // address), filled once the run switch is near.
 struct ReceiveContext {
@@ -50,7 +58,8 @@ struct Setup {
     void operator()(std::FILE* f) const { std::fclose(f); }
   };
   std::unique_ptr<std::FILE, FileCloser> log;  // the logger's CSV (--log FILE.csv); null otherwise
-  std::unique_ptr<fieldlog::FieldLogWriter> field_log;  // the logger's MCAP (--log FILE.mcap, --log-dir); null otherwise
+  std::unique_ptr<fieldlog::FieldLogWriter> field_log;
+  std::unique_ptr<CanLogTap> can_tap;  // the backend's bus shows it every frame; null without an MCAP log  // the logger's MCAP (--log FILE.mcap, --log-dir); null otherwise
   [[nodiscard]] bool logging() const { return log != nullptr || field_log != nullptr; }
   bool status = false;
   std::unique_ptr<comms::DdsLink> link;        // null with --comms off

@@ -185,6 +185,7 @@ int run(const Options& o) {
     ~LinkCloser() { su.link.reset(); }
   } link_closer{su};
   su.receive->process.store(&p, std::memory_order_release);
+  if (su.can_tap) su.can_tap->process.store(&p, std::memory_order_release);
   RunFacts f;
   f.memory_locked = ps.memory_locked;
   Threads threads(p, f);

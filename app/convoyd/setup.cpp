@@ -71,6 +71,10 @@ Injection parse_injection(const Options& o) {
   return inj;
 }
 
+bool mcap_log_requested(const Options& o) {
+  return !o.log_dir.empty() || (o.log_file.size() > 5 && o.log_file.compare(o.log_file.size() - 5, 5, ".mcap") == 0);
+}
+
 // The truck's policy and controller; its path is the scenario's where it knows it.
 void make_truck(Setup& su) {
   su.mission = std::make_unique<control::Path>();
@@ -106,6 +110,12 @@ void make_backend(const Options& o, Setup& su) {
   bc.steer_max = veh.steer_max;
   bc.vesc = su.cfg.vesc;
   bc.devices = su.cfg.devices;
+  // The field log records the motor controller's CAN frames (the tap finds the process
+  // once it runs).
+  if (mcap_log_requested(o)) {
+    su.can_tap = std::make_unique<CanLogTap>();
+    bc.can_tap = su.can_tap.get();
+  }
   const int i = rp.truck_index - 1;
   hal::SimulatedTruck sim_truck;
   sim_truck.world.seed = o.seed + static_cast<std::uint64_t>(i);

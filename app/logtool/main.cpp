@@ -1,6 +1,6 @@
 // convoy-log: reads convoyd's field logs (MCAP, app/fieldlog).
 //
-//   convoy-log replay FILE... [--json] [--controller FILE]
+//   convoy-log replay FILE... [--json] [--controller FILE] [--truck-config FILE]
 //
 // Exit status: 0 done (for replay: no mismatch), 1 replay found a mismatch, 2 a file
 // that cannot be read or a bad command line.
@@ -46,8 +46,12 @@ std::string read_text(const std::string& path) {
   return os.str();
 }
 
-int replay(const std::vector<std::string>& files, bool json, const std::string& controller) {
+int replay(const std::vector<std::string>& files, bool json, const std::string& controller, const std::string& truck) {
   logtool::ReplayOptions o;
+  if (!truck.empty()) {
+    o.truck_text = read_text(truck);
+    o.truck_source = truck;
+  }
   if (!controller.empty()) {
     o.controller_text = read_text(controller);
     o.controller_source = controller;
@@ -56,9 +60,10 @@ int replay(const std::vector<std::string>& files, bool json, const std::string& 
   if (json) {
     std::printf("%s\n", logtool::to_json(r).dump(2).c_str());
   } else {
-    std::printf("replayed %llu periods (recorded by %s, controller from %s): %llu command mismatches, %llu mode "
-                "mismatches\n",
-                static_cast<unsigned long long>(r.records), r.recorded_version.c_str(), r.controller_source.c_str(),
+    std::printf("replayed %llu periods (recorded by %s; truck file %s, controller %s): %llu command mismatches, "
+                "%llu mode mismatches\n",
+                static_cast<unsigned long long>(r.records), r.recorded_version.c_str(), r.truck_source.c_str(),
+                r.controller_source.c_str(),
                 static_cast<unsigned long long>(r.mismatches), static_cast<unsigned long long>(r.mode_mismatches));
     if (r.first_mismatch) {
       const auto& m = *r.first_mismatch;
@@ -88,12 +93,16 @@ int main(int argc, char** argv) {
 
   std::vector<std::string> replay_files;
   bool replay_json = false;
-  std::string replay_controller;
+  std::string replay_controller, replay_truck;
   auto* rp = app.add_subcommand(
       "replay", "feed the recorded inputs through the truck step and compare every command with the recorded one");
   rp->add_option("files", replay_files, "the log (and its rotated files, in order)")->required()->check(CLI::ExistingFile);
   rp->add_flag("--json", replay_json, "print JSON: records, mismatches, first_mismatch, ...");
   rp->add_option("--controller", replay_controller, "replay with this controller file instead of the logged one")
+      ->check(CLI::ExistingFile);
+  rp->add_option("--truck-config", replay_truck,
+                 "replay with this truck file instead of the logged one (its controller_file is not read: the "
+                 "logged controller, or --controller)")
       ->check(CLI::ExistingFile);
 
   try {
@@ -102,7 +111,7 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
-    if (*rp) return replay(replay_files, replay_json, replay_controller);
+    if (*rp) return replay(replay_files, replay_json, replay_controller, replay_truck);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "convoy-log: %s\n", e.what());
     return 2;

@@ -86,13 +86,14 @@ ReplayResult replay(const std::vector<fieldlog::LogFile>& segments, const Replay
   }
   ReplayResult res;
   res.recorded_version = fieldlog::run_value(first, "version", "unknown");
-  res.controller_source = o.controller_text.empty() ? o.controller_source : o.controller_source;
+  res.controller_source = o.controller_source;
+  res.truck_source = o.truck_source;
   const std::string& controller = o.controller_text.empty() ? config_text(first, "controller.yaml") : o.controller_text;
   config::TruckConfig cfg;
   sim::Scenario scenario;
   try {
-    cfg = config::parse_truck_config(config_text(first, "truck.yaml"),
-                                     fieldlog::run_value(first, "truck_file", "truck.yaml"), &controller);
+    const std::string& truck = o.truck_text.empty() ? config_text(first, "truck.yaml") : o.truck_text;
+    cfg = config::parse_truck_config(truck, fieldlog::run_value(first, "truck_file", "truck.yaml"), &controller);
     scenario = sim::parse_scenario(config_text(first, "scenario.yaml"),
                                    fieldlog::run_value(first, "scenario_file", "scenario.yaml"));
   } catch (const std::exception& e) {
@@ -168,6 +169,7 @@ nlohmann::ordered_json to_json(const ReplayResult& r) {
   j["missing_missions"] = r.missing_missions;
   j["recorded_version"] = r.recorded_version;
   j["controller"] = r.controller_source;
+  j["truck_config"] = r.truck_source;
   return j;
 }
 

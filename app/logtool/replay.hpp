@@ -16,6 +16,8 @@ namespace convoy::logtool {
 struct ReplayOptions {
   std::string controller_text;  // not empty: replaces the logged controller.yaml
   std::string controller_source = "the log's controller.yaml";
+  std::string truck_text;       // not empty: replaces the logged truck.yaml (its controller_file is not read)
+  std::string truck_source = "the log's truck.yaml";
 };
 
 struct ReplayMismatch {
@@ -34,7 +36,7 @@ struct ReplayResult {
   std::optional<std::uint64_t> first_gap;  // the period after which one was missing
   std::uint64_t missing_grids = 0;    // grids a period used that the log does not hold
   std::uint64_t missing_missions = 0;
-  std::string recorded_version, controller_source;
+  std::string recorded_version, controller_source, truck_source;
 };
 
 // Throws std::runtime_error naming what is missing (config files, a first segment).

@@ -21,3 +21,7 @@ target_link_libraries(bench_local_planner PRIVATE convoy::control benchmark::ben
 add_executable(bench_planner_cycle bench_planner_cycle.cpp)
 target_link_libraries(bench_planner_cycle PRIVATE convoy::stack convoy::perception_testing benchmark::benchmark
                       convoy_warnings)
+
+# The field log: a period's record encoded, a grid encoded, records written to a file.
+add_executable(bench_fieldlog bench_fieldlog.cpp)
+target_link_libraries(bench_fieldlog PRIVATE convoy::fieldlog benchmark::benchmark convoy_warnings)

@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "convoy/comms/cloud_link.hpp"
+#include "convoy/fieldlog/log_file.hpp"
 
 namespace {
 
@@ -56,6 +57,7 @@ struct RunOptions {
   std::vector<std::string> wrapper;  // run convoyd under this program (absolute path first)
   bool no_rtprio = false;            // RLIMIT_RTPRIO 0 (a second way to SCHED_FIFO without root)
   bool sigint_ignored = false;       // SIGINT ignored, as a shell starts a background job
+  long file_size_limit = 0;          // > 0: RLIMIT_FSIZE [bytes], SIGXFSZ ignored (a full disk: writes fail with EFBIG)
   std::function<void(pid_t)> after_start;  // called with convoyd's pid, before waiting for it
 };
 
@@ -67,6 +69,7 @@ Result run_convoyd(std::vector<std::string> args, const RunOptions& opt = {}) {
   // Not std::signal in the child below: under ThreadSanitizer that call is intercepted
   // and installs TSan's own handler, which exec resets to SIG_DFL.
   if (opt.sigint_ignored) args.insert(args.begin(), {"/bin/sh", "-c", "trap '' INT; exec \"$0\" \"$@\""});
+  if (opt.file_size_limit > 0) args.insert(args.begin(), {"/bin/sh", "-c", "trap '' XFSZ; exec \"$0\" \"$@\""});
   const pid_t pid = fork();
   if (pid == 0) {
     const int fo = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -76,6 +79,10 @@ Result run_convoyd(std::vector<std::string> args, const RunOptions& opt = {}) {
     if (opt.no_rtprio) {
       const rlimit none{0, 0};
       setrlimit(RLIMIT_RTPRIO, &none);
+    }
+    if (opt.file_size_limit > 0) {
+      const rlimit fsize{static_cast<rlim_t>(opt.file_size_limit), static_cast<rlim_t>(opt.file_size_limit)};
+      setrlimit(RLIMIT_FSIZE, &fsize);
     }
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
@@ -719,3 +726,118 @@ TEST(ConvoydPlanner, TheTruckDrivesRoundTheObstaclesOnItsPathInTheBlockedColumnR
     EXPECT_EQ(j["rt_allocations_after_init"].get<int>(), 0);
   }
 }
+// --- the field log --------------------------------------------------------------------
+
+// SIGKILL after 5 s (a watchdog kill, an operator's kill -9): the log holds at least the
+// first 4 s, readable up to its last complete record, with the config files it started with.
+TEST(ConvoydLog, ASigkilledTruckLeavesItsLogReadableUpToTheLastSecond) {
+  const std::string log = tmp("killed.mcap");
+  RunOptions kill_at_5s;
+  kill_at_5s.signal_after_s = 5.0;
+  kill_at_5s.sig = SIGKILL;
+  const Result r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "60", "--log", log}, kill_at_5s);
+  ASSERT_EQ(r.exit_code, 128 + SIGKILL) << r.err;
+  const convoy::fieldlog::LogFile f = convoy::fieldlog::read_log(log);
+  EXPECT_TRUE(f.read.truncated) << "killed: no footer";
+  EXPECT_FALSE(f.read.complete);
+  ASSERT_FALSE(f.periods.empty());
+  const double span = f.periods.back().t - f.periods.front().t;
+  EXPECT_GE(span, 4.0) << f.periods.size() << " periods; " << f.read.problem;
+  for (std::size_t k = 0; k < f.periods.size(); ++k) ASSERT_EQ(f.periods[k].period, k) << "every period, in order";
+  EXPECT_GE(f.grids.size(), 35u);  // 10 Hz LiDAR
+  std::size_t can_rx = 0;
+  for (const auto& c : f.can) can_rx += c.rx;
+  EXPECT_GT(can_rx, 100u) << "the simulated VESC's status frames";
+  EXPECT_GT(f.can.size() - can_rx, 100u) << "our commands";
+  EXPECT_FALSE(f.profiles.empty());
+  EXPECT_EQ(f.config.count("truck.yaml"), 1u);
+  EXPECT_NE(f.config.at("controller.yaml").find("q_traj"), std::string::npos);
+  EXPECT_EQ(convoy::fieldlog::run_value(f, "truck_index"), "1");
+  EXPECT_EQ(f.decode_errors, 0u) << f.first_decode_error;
+}
+
+namespace {
+
+nlohmann::json run_replay(const std::vector<std::string>& args, int& exit_code) {
+  std::string cmd = CONVOY_LOG_PATH;
+  for (const auto& a : args) cmd += " '" + a + "'";
+  const std::string out = tmp("replay.json");
+  exit_code = WEXITSTATUS(std::system((cmd + " > " + out).c_str()));
+  std::ifstream f(out);
+  return nlohmann::json::parse(f);
+}
+
+}  // namespace
+
+// Replay: the recorded inputs through the same truck step give the recorded commands bit
+// for bit; with one gain changed, the first period whose solve it enters differs.
+TEST(ConvoydLog, ReplayOfA20SecondRunIsBitForBitAndAChangedGainShowsWhereItActs) {
+  const std::string log = tmp("replay.mcap");
+  const Result r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "20", "--log", log});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  int code = -1;
+  const nlohmann::json same = run_replay({"replay", log, "--json"}, code);
+  EXPECT_EQ(code, 0) << same.dump(2);
+  EXPECT_GE(same["records"].get<int>(), 990);  // 20 s at 50 Hz
+  EXPECT_EQ(same["mismatches"].get<int>(), 0);
+  EXPECT_TRUE(same["first_mismatch"].is_null());
+  EXPECT_EQ(same["gaps"].get<int>(), 0);
+  EXPECT_EQ(same["missing_grids"].get<int>(), 0);
+
+  const convoy::fieldlog::LogFile f = convoy::fieldlog::read_log(log);
+  std::uint64_t first_solve = 0, first_stop = 0;
+  while (first_solve < f.periods.size() && f.periods[first_solve].iterations == 0) ++first_solve;
+  while (first_stop < f.periods.size() && !f.periods[first_stop].stop_request) ++first_stop;
+  ASSERT_LT(first_solve, f.periods.size());
+  ASSERT_LT(first_stop, f.periods.size()) << "the run ends with convoyd's stop";
+
+  // The acceleration weight of R: it changes the solves, and nothing before the first.
+  std::string ctl = slurp(kConfigDir + "/controller.yaml");
+  const auto at = ctl.find("r: [0.1, 20.0]");
+  ASSERT_NE(at, std::string::npos);
+  ctl.replace(at, 14, "r: [0.2, 20.0]");
+  const std::string changed = write_file("changed_controller.yaml", ctl);
+  nlohmann::json diff = run_replay({"replay", log, "--json", "--controller", changed}, code);
+  EXPECT_EQ(code, 1);
+  EXPECT_GT(diff["mismatches"].get<int>(), 100) << diff.dump(2);
+  ASSERT_FALSE(diff["first_mismatch"].is_null());
+  EXPECT_GE(diff["first_mismatch"]["period"].get<std::uint64_t>(), first_solve) << diff.dump(2);
+
+  // The controlled stop's deceleration (truck file): it acts from the period the stop was
+  // asked for, exactly, and on nothing before.
+  const std::string truck = edited_truck_file("changed_truck.yaml", "stop_decel: 3.0", "stop_decel: 4.0");
+  diff = run_replay({"replay", log, "--json", "--truck-config", truck}, code);
+  EXPECT_EQ(code, 1);
+  ASSERT_FALSE(diff["first_mismatch"].is_null()) << diff.dump(2);
+  EXPECT_EQ(diff["first_mismatch"]["period"].get<std::uint64_t>(), first_stop) << diff.dump(2);
+  EXPECT_GE(diff["mismatches"].get<int>(), 5) << "the stop lasts runtime.shutdown_stop_s (0.2 s)";
+}
+
+// A full disk (here a file size limit: writes fail with EFBIG): the log stops, says why,
+// and the truck drives its mission to the end as without a log.
+TEST(ConvoydLog, AFullDiskStopsTheLogAndTheTruckDrivesOn) {
+  const std::string log = tmp("full.mcap"), json = tmp("full.json");
+  RunOptions full_disk;
+  full_disk.file_size_limit = 300'000;
+  const Result r =
+      run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "6", "--log", log, "--profile-json", json}, full_disk);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("field log stopped, the truck drives on"), std::string::npos) << r.err;
+  const auto j = read_json(json);
+  EXPECT_TRUE(j["log"]["failed"].get<bool>());
+  EXPECT_NE(j["log"]["error"].get<std::string>().find("File too large"), std::string::npos) << j["log"].dump();
+  EXPECT_EQ(j["guard_trip"], "none");
+  EXPECT_GT(j["vehicle"]["speed"].get<double>(), 2.0) << "still driving at the end";
+  // What was written before the failure is still a readable log.
+  const convoy::fieldlog::LogFile f = convoy::fieldlog::read_log(log);
+  EXPECT_GT(f.periods.size(), 50u);
+  EXPECT_LE(std::filesystem::file_size(log), 300'000u);
+}
+
+// The log's name says its format; anything else is refused at start, naming both.
+TEST(ConvoydLog, ALogNamedNeitherMcapNorCsvIsRefused) {
+  const Result r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "1", "--log", tmp("run.txt")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("name it FILE.mcap"), std::string::npos) << r.err;
+}
+

@@ -53,6 +53,7 @@ ReturnType MockBackend::configure(const BackendConfig& config) {
     return fail(std::string("mock: socketpair for the simulated CAN bus: ") + std::strerror(errno));
   }
   bus_ = std::make_unique<socketcan::CanBus>(bus_fd_[0]);
+  bus_->set_tap(config.can_tap);
   link_ = std::make_unique<socketcan::VescLink>(*bus_, vc);
   motor_ = std::make_unique<socketcan::VescMotor>(*link_);
   steering_ = std::make_unique<socketcan::VescServo>(*link_);

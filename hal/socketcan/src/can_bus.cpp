@@ -38,6 +38,7 @@ HalStatus CanBus::send(const can_frame& frame) noexcept {
   const ssize_t n = ::send(fd_, &frame, sizeof frame, MSG_DONTWAIT | MSG_NOSIGNAL);
   if (n == static_cast<ssize_t>(sizeof frame)) {
     bump(counters_.frames_tx);
+    if (tap_) tap_->on_frame(frame.can_id, frame.len, frame.data, monotonic_ns(), false);
     return HalStatus::kOk;
   }
   const int err = n < 0 ? errno : EMSGSIZE;  // a short datagram send: not a frame
@@ -115,6 +116,7 @@ CanBus::RxOutcome CanBus::receive_one(can_frame& out, std::int64_t& t_mono_ns) n
   out = frame;
   t_mono_ns = arrival_ns(ancillary, read_ns);
   bump(counters_.frames_rx);
+  if (tap_) tap_->on_frame(frame.can_id, frame.len, frame.data, t_mono_ns, true);
   return RxOutcome::kFrame;
 }
 

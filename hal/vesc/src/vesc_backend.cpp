@@ -46,6 +46,7 @@ ReturnType VescBackend::configure(const BackendConfig& config) {
   can_fd_ = socketcan::open_socketcan(d.can_interface, ids, error);
   if (can_fd_ < 0) return fail(error);
   bus_ = std::make_unique<socketcan::CanBus>(can_fd_);
+  bus_->set_tap(config.can_tap);
   link_ = std::make_unique<socketcan::VescLink>(*bus_, vc);
   vesc_motor_ = std::make_unique<socketcan::VescMotor>(*link_);
   steering_ = std::make_unique<socketcan::VescServo>(*link_);

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "convoy/config/truck_config.hpp"
+#include "convoy/hal/can_tap.hpp"
 #include "convoy/hal/devices.hpp"
 #include "convoy/hal/lidar_mount.hpp"
 #include "convoy/lockfree/seqlock.hpp"
@@ -61,6 +62,7 @@ struct BackendConfig {
   config::VescParams vesc;        // the motor controller, drive train and servo
   config::DeviceParams devices;   // where the real devices are
   std::optional<SimulatedTruck> simulated;  // required by the mock backend
+  CanTap* can_tap = nullptr;  // shown the motor controller's CAN frames (the field log); null: none
 };
 
 class Backend {

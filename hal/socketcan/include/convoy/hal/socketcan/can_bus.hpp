@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <span>
 
+#include "convoy/hal/can_tap.hpp"
 #include "convoy/hal/socketcan/bus_state.hpp"
 #include "convoy/hal/socketcan/clock_mapping.hpp"
 #include "convoy/hal/socketcan/open_socketcan.hpp"
@@ -87,9 +88,13 @@ class CanBus {
   [[nodiscard]] int fd() const noexcept { return fd_; }
   // Realtime-to-monotonic mapping of kernel timestamps; read on the receiving thread.
   [[nodiscard]] const RealtimeToMonotonic& clock_mapping() const noexcept { return clock_; }
+  // Every frame sent and every data frame received is shown to `tap` too (the field log);
+  // null: none. Set before the bus is used.
+  void set_tap(CanTap* tap) noexcept { tap_ = tap; }
 
  private:
   enum class RxOutcome : std::uint8_t { kFrame, kEmpty, kNotData, kFailed };
+  CanTap* tap_ = nullptr;
   struct Ancillary {
     std::int64_t realtime_ns = 0;  // kernel receive timestamp, 0: none
   };
