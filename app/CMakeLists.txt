@@ -12,6 +12,13 @@ target_link_libraries(convoy_stack PUBLIC convoy::control convoy::hal convoy::co
 add_executable(convoy-demo convoy_demo.cpp)
 target_link_libraries(convoy-demo PRIVATE convoy::control convoy::config CLI11::CLI11 convoy_warnings)
 
+# SVG plots (time-series panels, maps in metres) for convoy-sim and convoy-log. Plain C++
+# on purpose: no convoy library, so a tool that reads field logs draws without the simulator.
+add_library(convoy_plot STATIC plot/src/svg_plot.cpp)
+add_library(convoy::plot ALIAS convoy_plot)
+target_include_directories(convoy_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plot/include)
+target_link_libraries(convoy_plot PRIVATE convoy_warnings)
+
 # The lock-step simulator: scenarios, the run loop and its reports.
 add_library(convoy_sim sim/src/scenario.cpp sim/src/simulator.cpp sim/src/report.cpp sim/src/faults.cpp)
 add_library(convoy::sim ALIAS convoy_sim)
