@@ -167,12 +167,18 @@ Resolved resolve(const Axis& a, const Range& data) {
   return r;
 }
 
-// The unfixed ends out to whole steps, so the data ends on a tick.
+// The unfixed ends out to whole steps, so the axis ends on a tick. Widening can make the
+// range take a larger step (0..0.34 goes to 0..0.35 in 0.05 steps, which is one tick too
+// many, so 0.1 steps): then again with that step, until the step stays.
 void widen_to_ticks(Resolved& r, int max_ticks) {
-  const Step s = find_step(r.lo, r.hi, max_ticks);
-  if (s.mantissa == 0) return;
-  if (!r.fixed_lo) r.lo = s.tick(std::floor(r.lo / s.value() + kTickTolerance));
-  if (!r.fixed_hi) r.hi = s.tick(std::ceil(r.hi / s.value() - kTickTolerance));
+  for (int round = 0; round < 4; ++round) {
+    const Step s = find_step(r.lo, r.hi, max_ticks);
+    if (s.mantissa == 0) return;
+    if (!r.fixed_lo) r.lo = s.tick(std::floor(r.lo / s.value() + kTickTolerance));
+    if (!r.fixed_hi) r.hi = s.tick(std::ceil(r.hi / s.value() - kTickTolerance));
+    const Step next = find_step(r.lo, r.hi, max_ticks);
+    if (next.mantissa == s.mantissa && next.exponent == s.exponent) return;
+  }
 }
 
 struct Ticks {
@@ -241,6 +247,7 @@ struct LegendEntry {
   bool dashed = false;
   bool swatch = false;  // a filled square (a zone) instead of a line
   double opacity = 1.0;
+  bool always = false;  // kept when the legend is too long (a reference line among many trucks)
 };
 
 double legend_width(const std::vector<LegendEntry>& entries, double total_width) {
@@ -358,32 +365,58 @@ void draw_series(Svg& svg, const Frame& f, const Series& s, bool step) {
   emit_run(svg, run, s);
 }
 
+void draw_entry(Svg& svg, const LegendEntry& e, double x0, double y) {
+  if (e.swatch) {
+    svg.os() << "<rect x='" << px(x0 + 4.0) << "' y='" << px(y - 11.0) << "' width='14' height='12' fill="
+             << quoted(e.colour) << " opacity='" << fixed(e.opacity, 2) << "' stroke='#777'/>\n";
+  } else {
+    svg.line(x0, y - 4.0, x0 + kLegendSamplePx, y - 4.0, e.colour, std::max(e.width, 2.0), e.dashed);
+  }
+  svg.text(x0 + kLegendSamplePx + 6.0, y, e.label, "start", "fill=" + quoted(e.swatch ? "black" : e.colour));
+}
+
 void draw_legend(Svg& svg, const std::vector<LegendEntry>& entries, double x0, double top, double height) {
   if (entries.empty()) return;
   const auto rows = static_cast<std::size_t>(std::max(1.0, std::floor((height - 4.0) / kLegendRowPx)));
-  // What does not fit is counted, not drawn over the next panel.
-  const std::size_t shown = entries.size() <= rows ? entries.size() : rows - 1;
   double y = top + kFontPx + 2.0;
-  for (std::size_t i = 0; i < shown; ++i, y += kLegendRowPx) {
-    const auto& e = entries[i];
-    if (e.swatch) {
-      svg.os() << "<rect x='" << px(x0 + 4.0) << "' y='" << px(y - 11.0) << "' width='14' height='12' fill="
-               << quoted(e.colour) << " opacity='" << fixed(e.opacity, 2) << "' stroke='#777'/>\n";
-    } else {
-      svg.line(x0, y - 4.0, x0 + kLegendSamplePx, y - 4.0, e.colour, std::max(e.width, 2.0), e.dashed);
+  if (entries.size() <= rows) {
+    for (const auto& e : entries) {
+      draw_entry(svg, e, x0, y);
+      y += kLegendRowPx;
     }
-    svg.text(x0 + kLegendSamplePx + 6.0, y, e.label, "start", "fill=" + quoted(e.swatch ? "black" : e.colour));
+    return;
   }
-  if (shown < entries.size()) svg.text(x0, y, "+ " + std::to_string(entries.size() - shown) + " more");
+  // What does not fit is counted, not drawn over the next panel; the entries marked always
+  // (reference lines) stay, after the count.
+  const auto always = static_cast<std::size_t>(
+      std::count_if(entries.begin(), entries.end(), [](const LegendEntry& e) { return e.always; }));
+  const std::size_t room = rows > always + 1 ? rows - always - 1 : 0;
+  std::size_t shown = 0, hidden = 0;
+  for (const auto& e : entries) {
+    if (e.always) continue;
+    if (shown < room) {
+      draw_entry(svg, e, x0, y);
+      y += kLegendRowPx;
+      ++shown;
+    } else {
+      ++hidden;
+    }
+  }
+  svg.text(x0, y, "+ " + std::to_string(hidden) + " more");
+  for (const auto& e : entries) {
+    if (!e.always) continue;
+    y += kLegendRowPx;
+    draw_entry(svg, e, x0, y);
+  }
 }
 
 std::vector<LegendEntry> panel_legend(const Panel& p) {
   std::vector<LegendEntry> out;
   for (const auto& s : p.series) {
-    if (!s.label.empty()) out.push_back({s.label, s.colour, s.width, s.dashed, false, 1.0});
+    if (!s.label.empty()) out.push_back({s.label, s.colour, s.width, s.dashed, false, 1.0, false});
   }
   for (const auto& h : p.hlines) {
-    if (!h.label.empty()) out.push_back({h.label, h.colour, 1.0, true, false, 1.0});
+    if (!h.label.empty()) out.push_back({h.label, h.colour, 1.0, true, false, 1.0, true});
   }
   return out;
 }
@@ -560,13 +593,13 @@ std::string render_map(const MapFigure& m) {
 
   std::vector<LegendEntry> legend;
   for (const auto& s : m.paths) {
-    if (!s.label.empty()) legend.push_back({s.label, s.colour, s.width, s.dashed, false, 1.0});
+    if (!s.label.empty()) legend.push_back({s.label, s.colour, s.width, s.dashed, false, 1.0, false});
   }
   for (std::size_t i = 0; i < m.rects.size(); ++i) {  // each zone kind once, in its first colour
     const auto& r = m.rects[i];
     const bool seen = std::any_of(m.rects.begin(), m.rects.begin() + static_cast<std::ptrdiff_t>(i),
                                   [&](const Rect& q) { return q.title == r.title; });
-    if (!r.title.empty() && !seen) legend.push_back({r.title, r.fill, 1.0, false, true, r.opacity});
+    if (!r.title.empty() && !seen) legend.push_back({r.title, r.fill, 1.0, false, true, r.opacity, false});
   }
   const double legend_w = legend_width(legend, W);
   // The left margin from the y labels of the range before equal scale widens it (that
