@@ -25,7 +25,7 @@ add_library(convoy::sim ALIAS convoy_sim)
 target_include_directories(convoy_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim/include)
 # Scenario files are read by config's YAML reader (private: sim's headers do not show it).
 target_link_libraries(convoy_sim PUBLIC convoy::stack convoy::world nlohmann_json::nlohmann_json
-                      PRIVATE convoy::lidar_sim convoy::perception convoy::config yaml-cpp convoy_warnings)
+                      PRIVATE convoy::lidar_sim convoy::perception convoy::config convoy::plot yaml-cpp convoy_warnings)
 
 add_executable(convoy-sim convoy_sim.cpp)
 target_link_libraries(convoy-sim PRIVATE convoy::sim convoy::config convoy::runtime CLI11::CLI11 convoy_warnings)

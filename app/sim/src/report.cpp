@@ -4,7 +4,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
+#include <iterator>
+#include <optional>
+
+#include "convoy/plot/svg_plot.hpp"
 
 namespace convoy::sim {
 
@@ -50,109 +53,79 @@ namespace {
 
 const char* kColours[] = {"#d62728", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"};
 
-struct Frame {  // world rectangle -> SVG pixels, y up
-  double x0, y0, x1, y1, w, h, pad = 30;
-  [[nodiscard]] double X(double x) const { return pad + (x - x0) / (x1 - x0) * (w - 2 * pad); }
-  [[nodiscard]] double Y(double y) const { return h - pad - (y - y0) / (y1 - y0) * (h - 2 * pad); }
-};
+const char* colour(std::size_t truck) { return kColours[truck % std::size(kColours)]; }
 
-std::string polyline(const std::vector<std::pair<double, double>>& pts, const Frame& f, const char* colour, double width) {
-  std::ostringstream os;
-  os << "<polyline fill='none' stroke='" << colour << "' stroke-width='" << width << "' points='";
-  for (const auto& [x, y] : pts) {
-    if (std::isfinite(x) && std::isfinite(y)) os << f.X(x) << ',' << f.Y(y) << ' ';
+const char* ground_fill(world::Ground g) {
+  switch (g) {
+    case world::Ground::kPuddle: return "#9ecae1";
+    case world::Ground::kCarpet: return "#fdd0a2";
+    case world::Ground::kStones: return "#bdbdbd";
+    default: return "#d9c2a7";
   }
-  os << "'/>\n";
-  return os.str();
 }
 
+std::string truck_label(std::size_t i) { return "truck " + std::to_string(i + 1); }
+
+// The trucks' paths over the scenario's walls, columns and ground zones, each ending in a dot.
 void write_map(const std::string& file, const Scenario& sc, const RunResult& r) {
-  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-  auto grow = [&](double x, double y) {
-    x0 = std::min(x0, x); x1 = std::max(x1, x); y0 = std::min(y0, y); y1 = std::max(y1, y);
-  };
-  for (const auto& tr : r.series) for (const auto& s : tr) grow(s.px, s.py);
-  for (const auto& w : sc.walls) { grow(w.a.x(), w.a.y()); grow(w.b.x(), w.b.y()); }
-  for (const auto& c : sc.columns) { grow(c.c.x() - c.r, c.c.y() - c.r); grow(c.c.x() + c.r, c.c.y() + c.r); }
-  if (!(x1 > x0)) { x0 = -1; x1 = 1; }
-  if (!(y1 > y0)) { y0 = -1; y1 = 1; }
-  const double margin = 0.05 * std::max(x1 - x0, y1 - y0) + 1.0;
-  x0 -= margin; x1 += margin; y0 -= margin; y1 += margin;
-  const double w = 1000, h = std::clamp(w * (y1 - y0) / (x1 - x0), 300.0, 1400.0);
-  // Equal scale on both axes.
-  const double sx = (w - 60) / (x1 - x0), sy = (h - 60) / (y1 - y0), s = std::min(sx, sy);
-  const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
-  Frame f{cx - (w - 60) / (2 * s), cy - (h - 60) / (2 * s), cx + (w - 60) / (2 * s), cy + (h - 60) / (2 * s), w, h};
-
-  std::ofstream o(file);
-  o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w << "' height='" << h << "' font-family='sans-serif' font-size='13'>\n";
-  o << "<rect width='100%' height='100%' fill='white'/>\n";
+  plot::MapFigure m;
+  m.title = sc.name + " - " + r.controller + " controller, " + std::to_string(r.trucks) + " trucks, " +
+            plot::round_for_title(r.target_speed) + " m/s; collisions " + std::to_string(r.collisions) + ", min gap " +
+            plot::round_for_title(r.min_gap_m) + " m";
   for (const auto& z : sc.ground) {
-    const char* fill = z.kind == world::Ground::kPuddle ? "#9ecae1" : z.kind == world::Ground::kCarpet ? "#fdd0a2"
-                     : z.kind == world::Ground::kStones ? "#bdbdbd" : "#d9c2a7";
-    o << "<rect x='" << f.X(z.min.x()) << "' y='" << f.Y(z.max.y()) << "' width='" << f.X(z.max.x()) - f.X(z.min.x())
-      << "' height='" << f.Y(z.min.y()) - f.Y(z.max.y()) << "' fill='" << fill << "' opacity='0.7'><title>" << world::to_string(z.kind) << "</title></rect>\n";
+    m.rects.push_back({z.min.x(), z.min.y(), z.max.x(), z.max.y(), ground_fill(z.kind), world::to_string(z.kind), 0.7});
   }
-  for (const auto& wl : sc.walls) {
-    o << "<line x1='" << f.X(wl.a.x()) << "' y1='" << f.Y(wl.a.y()) << "' x2='" << f.X(wl.b.x()) << "' y2='" << f.Y(wl.b.y()) << "' stroke='black' stroke-width='3'/>\n";
-  }
-  for (const auto& c : sc.columns) {
-    o << "<circle cx='" << f.X(c.c.x()) << "' cy='" << f.Y(c.c.y()) << "' r='" << c.r * s << "' fill='#555'/>\n";
-  }
+  for (const auto& w : sc.walls) m.segments.push_back({w.a.x(), w.a.y(), w.b.x(), w.b.y(), "black", 3.0});
+  for (const auto& c : sc.columns) m.discs.push_back({c.c.x(), c.c.y(), c.r, "#555"});
   for (std::size_t i = 0; i < r.series.size(); ++i) {
-    std::vector<std::pair<double, double>> pts;
-    for (const auto& sm : r.series[i]) pts.emplace_back(sm.px, sm.py);
-    o << polyline(pts, f, kColours[i % 8], i == 0 ? 2.5 : 1.5);
-    if (!r.series[i].empty()) {
-      const auto& e = r.series[i].back();
-      o << "<circle cx='" << f.X(e.px) << "' cy='" << f.Y(e.py) << "' r='4' fill='" << kColours[i % 8] << "'/>\n";
+    plot::Series path{truck_label(i), colour(i), {}, {}, i == 0 ? 2.5 : 1.5, false, false};
+    for (const auto& s : r.series[i]) {
+      path.x.push_back(s.px);
+      path.y.push_back(s.py);
     }
+    if (!r.series[i].empty()) m.markers.push_back({r.series[i].back().px, r.series[i].back().py, colour(i), 4.0});
+    m.paths.push_back(std::move(path));
   }
-  o << "<text x='10' y='18'>" << sc.name << " - " << r.controller << " controller, " << r.trucks << " trucks, "
-    << r.target_speed << " m/s; collisions " << r.collisions << ", min gap " << r.min_gap_m << " m</text>\n";
-  for (std::size_t i = 0; i < r.series.size() && i < 8; ++i) {
-    o << "<text x='" << w - 90 << "' y='" << 18 + 16 * i << "' fill='" << kColours[i] << "'>truck " << i + 1 << "</text>\n";
-  }
-  o << "</svg>\n";
+  plot::write_file(file, plot::render_map(m));
 }
 
+// Over time, for trucks 2..L: the gap to the truck ahead (desired gap dashed), e_m1, e_m2.
 void write_metrics(const std::string& file, const RunResult& r) {
-  const double w = 1000, ph = 220;
-  const int panels = 3;
-  const double h = ph * panels + 20;
-  std::ofstream o(file);
-  o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w << "' height='" << h << "' font-family='sans-serif' font-size='13'>\n";
-  o << "<rect width='100%' height='100%' fill='white'/>\n";
-  const char* titles[] = {"gap to the truck ahead [m] (dashed: desired)", "e_m1 [m]", "e_m2 [m]"};
-  for (int p = 0; p < panels; ++p) {
-    double ymax = 0.5;
-    for (std::size_t i = 1; i < r.series.size(); ++i)
-      for (const auto& s : r.series[i]) {
-        const double v = p == 0 ? s.gap_lead : p == 1 ? s.em1 : s.em2;
-        if (std::isfinite(v)) ymax = std::max(ymax, v);
-      }
-    if (p == 0) ymax = std::max(ymax, r.desired_gap * 1.5);
-    ymax = std::min(ymax * 1.05, p == 0 ? 60.0 : 30.0);
-    const double top = 20 + p * ph;
-    Frame f{0, 0, std::max(r.sim_seconds, 1.0), ymax, w, ph};
-    o << "<g transform='translate(0," << top << ")'>\n";
-    o << "<rect x='" << f.pad << "' y='" << f.pad << "' width='" << w - 2 * f.pad << "' height='" << ph - 2 * f.pad << "' fill='none' stroke='#999'/>\n";
-    o << "<text x='" << f.pad << "' y='" << f.pad - 8 << "'>" << titles[p] << "   (0 .. " << ymax << ", t 0 .. " << r.sim_seconds << " s)</text>\n";
-    if (p == 0) {
-      o << "<line x1='" << f.X(0) << "' y1='" << f.Y(r.desired_gap) << "' x2='" << f.X(r.sim_seconds) << "' y2='" << f.Y(r.desired_gap) << "' stroke='black' stroke-dasharray='6,4'/>\n";
-    }
+  const bool em1_defined = r.trucks >= 3;  // e_m1 needs a truck two ahead
+  struct Quantity {
+    std::string title, name;
+    double Sample::*value;
+    double cap;  // [m]: a y axis beyond this (a lost truck, a run that fell apart) stops here
+  };
+  const Quantity quantities[] = {
+      {"gap to the truck ahead, rear axle to rear axle (smallest footprint gap " + plot::round_for_title(r.min_gap_m) +
+           " m)",
+       "gap", &Sample::gap_lead, 60.0},
+      {"e_m1 = |d(i-1,i+1)/2 - d(i-1,i)|, mean " + (em1_defined ? plot::round_for_title(r.em1_mean) + " m" : "n/a"),
+       "e_m1", &Sample::em1, 30.0},
+      {"e_m2 = |d(i-1,i) - d_desired|, mean " + plot::round_for_title(r.em2_mean) + " m", "e_m2", &Sample::em2, 30.0},
+  };
+  std::vector<plot::Panel> panels;
+  for (const auto& q : quantities) {
+    plot::Panel p;
+    p.title = q.title;
+    p.x = {"t", "s", 0.0, std::max(r.sim_seconds, 1.0)};
+    p.y = {q.name, "m", 0.0, std::nullopt};
+    double top = 0.0;
     for (std::size_t i = 1; i < r.series.size(); ++i) {
-      std::vector<std::pair<double, double>> pts;
-      for (std::size_t k = 0; k < r.series[i].size(); k += 2) {
-        const auto& s = r.series[i][k];
-        const double v = p == 0 ? s.gap_lead : p == 1 ? s.em1 : s.em2;
-        pts.emplace_back(s.t, std::min(v, ymax));
+      plot::Series s{truck_label(i), colour(i), {}, {}, 1.2, false, false};
+      for (const auto& sm : r.series[i]) {
+        s.x.push_back(sm.t);
+        s.y.push_back(sm.*q.value);
+        if (std::isfinite(sm.*q.value)) top = std::max(top, sm.*q.value);
       }
-      o << polyline(pts, f, kColours[i % 8], 1.2);
+      p.series.push_back(std::move(s));
     }
-    o << "</g>\n";
+    if (top > q.cap) p.y.max = q.cap;
+    panels.push_back(std::move(p));
   }
-  o << "</svg>\n";
+  panels[0].hlines.push_back({r.desired_gap, "desired " + plot::round_for_title(r.desired_gap) + " m", "black"});
+  plot::write_file(file, plot::render_panels(panels, 1000.0));
 }
 
 }  // namespace
