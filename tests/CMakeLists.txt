@@ -49,6 +49,9 @@ target_link_libraries(test_can_bus PRIVATE GTest::gtest_main convoy::can_bus con
 gtest_discover_tests(test_can_bus PROPERTIES LABELS unit SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" DISCOVERY_TIMEOUT 60)
 convoy_test(test_sim LABELS sim SOURCES unit/test_sim.cpp LIBS convoy::sim convoy::config)
 convoy_test(test_sim_planner LABELS sim SOURCES unit/test_sim_planner.cpp LIBS convoy::sim convoy::config)
+# The SVG plots (app/plot): ticks, labels, broken lines, escaping, well-formed XML, and
+# convoy-sim's map.svg and metrics.svg drawn through them.
+convoy_test(test_plot LABELS plot SOURCES unit/test_plot.cpp LIBS convoy::plot convoy::sim convoy::config)
 
 # The command line: a bad scenario file is exit code 2 with file, line and key.
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_scenario.yaml "name: x\nduration_s: 10\ntrucks: 0\ntarget_speed: 4\npath: {type: line, length: 50}\n")
