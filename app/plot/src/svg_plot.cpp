@@ -198,8 +198,8 @@ Ticks numeric_ticks(const Step& s, double lo, double hi) {
   return t;
 }
 
-// An auto-ranged numeric x axis across width_px: as many ticks as fit with their labels
-// apart (at most 8). Returns the range and the ticks.
+// A numeric x axis across width_px: as many ticks as fit with their labels apart (at most
+// 8), the range widened to them where the axis leaves it free. Returns the range and ticks.
 std::pair<Resolved, Ticks> horizontal_axis(const Axis& a, const Range& data, double width_px) {
   Resolved r;
   Ticks t;

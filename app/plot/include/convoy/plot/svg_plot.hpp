@@ -29,8 +29,8 @@ struct Series {
 struct Axis {
   std::string label;  // "t"
   std::string unit;   // "s": the axis reads "t [s]"; empty: "t"
-  // Unset: the finite data's range, widened to whole tick steps. A max not above min is
-  // ignored (taken from the data).
+  // Unset: the finite data's range, widened to whole tick steps (on a map: 5 % more, see
+  // MapFigure). A max not above min is ignored (taken from the data).
   std::optional<double> min, max;
 };
 
@@ -46,7 +46,7 @@ struct Panel {
   Axis x, y;
   std::vector<Series> series;
   // Named y ticks instead of numbers, for mode plots: {{0, "INIT"}, {2, "CONVOY"}}. The y
-  // range then covers every category and value with half a step to spare.
+  // range then covers every category and value with 0.5 to spare (half of a mode's 1).
   std::vector<std::pair<double, std::string>> y_categories;
   std::vector<HLine> hlines;
   double height_px = 240.0;  // the whole panel: title, plot area and x axis
