@@ -21,13 +21,20 @@ target_link_libraries(convoy_stack PUBLIC convoy::control convoy::hal convoy::co
 add_executable(convoy-demo convoy_demo.cpp)
 target_link_libraries(convoy-demo PRIVATE convoy::control convoy::config CLI11::CLI11 convoy_warnings)
 
+# SVG plots (time-series panels, maps in metres) for convoy-sim and convoy-log. Plain C++
+# on purpose: no convoy library, so a tool that reads field logs draws without the simulator.
+add_library(convoy_plot STATIC plot/src/svg_plot.cpp)
+add_library(convoy::plot ALIAS convoy_plot)
+target_include_directories(convoy_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plot/include)
+target_link_libraries(convoy_plot PRIVATE convoy_warnings)
+
 # The lock-step simulator: scenarios, the run loop and its reports.
 add_library(convoy_sim sim/src/scenario.cpp sim/src/simulator.cpp sim/src/report.cpp sim/src/faults.cpp)
 add_library(convoy::sim ALIAS convoy_sim)
 target_include_directories(convoy_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim/include)
 # Scenario files are read by config's YAML reader (private: sim's headers do not show it).
 target_link_libraries(convoy_sim PUBLIC convoy::stack convoy::world nlohmann_json::nlohmann_json
-                      PRIVATE convoy::lidar_sim convoy::perception convoy::config yaml-cpp convoy_warnings)
+                      PRIVATE convoy::lidar_sim convoy::perception convoy::config convoy::plot yaml-cpp convoy_warnings)
 
 add_executable(convoy-sim convoy_sim.cpp)
 target_link_libraries(convoy-sim PRIVATE convoy::sim convoy::config convoy::runtime CLI11::CLI11 convoy_warnings)
