@@ -63,7 +63,8 @@ bool FieldLogWriter::start_file(std::int64_t now_mono_ns) {
   const auto defs = channel_defs();
   for (std::size_t i = 0; i < kTopics; ++i) {
     const std::uint16_t schema = w_->add_schema(defs[i].schema, "ros2msg", defs[i].text);
-    channel_[i] = w_->add_channel(schema, defs[i].topic, "cdr");
+    // The ros2 profile's one required channel key; empty: the default QoS (rosbag2's reading).
+    channel_[i] = w_->add_channel(schema, defs[i].topic, "cdr", {{"offered_qos_profiles", ""}});
   }
   auto run = o_.run;
   run["segment"] = std::to_string(n);

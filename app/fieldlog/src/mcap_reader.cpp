@@ -66,8 +66,14 @@ McapReadResult read_mcap(const std::string& path, const McapHandlers& h) {
   bool footer = false;
   while (pos < d.size()) {
     if (footer) {
-      r.complete = d.size() - pos == 8 && std::memcmp(d.data() + pos, kMagic, 8) == 0;
-      if (!r.complete) r.problem = "bytes after the footer are not the closing magic";
+      const std::size_t rest = d.size() - pos;
+      r.complete = rest == 8 && std::memcmp(d.data() + pos, kMagic, 8) == 0;
+      if (!r.complete && rest < 8 && std::memcmp(d.data() + pos, kMagic, rest) == 0) {
+        r.truncated = true;
+        r.problem = "cut inside the closing magic (the Footer is whole)";
+      } else if (!r.complete) {
+        r.problem = "bytes after the footer are not the closing magic";
+      }
       return r;
     }
     if (d.size() - pos < 9) {
@@ -142,8 +148,9 @@ McapReadResult read_mcap(const std::string& path, const McapHandlers& h) {
     ++r.records;
     pos += 9 + static_cast<std::size_t>(len);
   }
-  r.truncated = !footer;
-  if (r.truncated) r.problem = "no footer: the file was not closed (cut after its last complete record)";
+  r.truncated = true;
+  r.problem = footer ? "cut before the closing magic (the Footer is whole)"
+                     : "no footer: the file was not closed (cut after its last complete record)";
   return r;
 }
 

@@ -19,6 +19,7 @@ enum Op : std::uint8_t {
   kMessage = 0x05,
   kStatistics = 0x0B,
   kMetadata = 0x0C,
+  kMetadataIndex = 0x0D,
   kSummaryOffset = 0x0E,
   kDataEnd = 0x0F,
 };
@@ -128,12 +129,14 @@ std::uint16_t McapWriter::add_channel(std::uint16_t schema_id, const std::string
 
 void McapWriter::add_metadata(const std::string& name, const std::map<std::string, std::string>& values) {
   if (failed_) return;
+  const std::uint64_t at_file = bytes();
   Out o{buf_};
   const std::size_t at = o.begin(kMetadata);
   o.str(name);
   o.map(values);
   o.end(at);
   ++metadata_count_;
+  metadata_index_.push_back({at_file, bytes() - at_file, name});
 }
 
 void McapWriter::add_message(std::uint16_t channel_id, std::uint64_t log_time_ns, std::uint64_t publish_time_ns,
@@ -208,6 +211,14 @@ bool McapWriter::close() {
       o.num(n);
     }
     o.end(at);
+    const std::uint64_t metadata_index_start = bytes();
+    for (const auto& m : metadata_index_) {
+      const std::size_t a = o.begin(kMetadataIndex);
+      o.num(m.offset);
+      o.num(m.length);
+      o.str(m.name);
+      o.end(a);
+    }
     const std::uint64_t offsets_start = bytes();
     auto offset = [&](std::uint8_t op, std::uint64_t start, std::uint64_t end) {
       if (end == start) return;
@@ -219,7 +230,8 @@ bool McapWriter::close() {
     };
     offset(kSchema, schema_start, channel_start);
     offset(kChannel, channel_start, stats_start);
-    offset(kStatistics, stats_start, offsets_start);
+    offset(kStatistics, stats_start, metadata_index_start);
+    offset(kMetadataIndex, metadata_index_start, offsets_start);
     at = o.begin(kFooter);
     o.num(summary_start);
     o.num(offsets_start);

@@ -3,7 +3,7 @@
 // version 0): no Debian package writes MCAP. It writes what a field log needs and no
 // more: Header, Schema, Channel, Metadata and Message records in one unchunked data
 // section, then at close Data End, a summary (schemas, channels, statistics, with its
-// summary offsets) and the Footer.
+// summary offsets, metadata index) and the Footer.
 //
 // Unchunked on purpose: every record is complete where it lies, so a file cut anywhere
 // (SIGKILL, power cut, full disk) is read up to its last complete record by any MCAP
@@ -76,6 +76,11 @@ class McapWriter {
   std::map<std::uint16_t, std::uint64_t> channel_counts_;
   std::uint64_t message_count_ = 0, start_ns_ = 0, end_ns_ = 0;
   std::uint32_t metadata_count_ = 0;
+  struct MetadataAt {
+    std::uint64_t offset, length;
+    std::string name;
+  };
+  std::vector<MetadataAt> metadata_index_;  // for the summary's Metadata Index records
 };
 
 }  // namespace convoy::fieldlog
