@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs everything convoy needs to build and test on Debian 12 (bookworm), x86_64 or
-# aarch64. Idempotent: packages already present are left alone and nothing is fetched
-# when all are there. Run as root (or with sudo available).
+# aarch64: the Debian packages, then the reference MCAP reader's npm packages into
+# tests/mcap_reader/node_modules. Idempotent: packages already present are left alone and
+# nothing is fetched when all are there. Run as root (or with sudo available).
 set -euo pipefail
 
 packages=(
@@ -21,6 +22,11 @@ packages=(
   iproute2                 # convoy-launch --netns: namespaces, veth, bridge
   clang-14 libfuzzer-14-dev  # tests/fuzz: the libFuzzer target
 )
+# tests/mcap_reader: Node.js and npm run the reference MCAP reader. Debian's packages only
+# where the machine has no node or npm: a Node.js installed otherwise (NodeSource's, which
+# bundles npm and conflicts with Debian's npm package) is used as it is.
+command -v node >/dev/null || packages+=(nodejs)
+command -v npm >/dev/null || packages+=(npm)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -29,15 +35,31 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "toolchain/setup.sh: all ${#packages[@]} packages present"
-  exit 0
+else
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "toolchain/setup.sh: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+    SUDO=sudo
+  fi
+  echo "toolchain/setup.sh: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then
-  command -v sudo >/dev/null || { echo "toolchain/setup.sh: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
-  SUDO=sudo
+# The reference MCAP reader (@mcap/core) for the test McapReference.*, exactly as its
+# committed lock file says (npm ci). Done once per package.json and lock file: their
+# checksums are kept in node_modules, which npm ci empties first.
+reader="$(cd "$(dirname "$0")/.." && pwd)/tests/mcap_reader"
+for tool in node npm; do
+  command -v "$tool" >/dev/null || { echo "toolchain/setup.sh: '$tool' not found: tests/mcap_reader needs Node.js and npm (Debian: apt-get install nodejs npm)" >&2; exit 1; }
+done
+stamp="$reader/node_modules/.convoy-setup-lock"
+wanted="$(cd "$reader" && sha256sum package.json package-lock.json)"
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$wanted" ] && [ -f "$reader/node_modules/@mcap/core/package.json" ]; then
+  echo "toolchain/setup.sh: tests/mcap_reader/node_modules up to date"
+else
+  echo "toolchain/setup.sh: npm ci in tests/mcap_reader"
+  npm ci --prefix "$reader" --no-audit --no-fund
+  printf '%s\n' "$wanted" >"$stamp"
 fi
-echo "toolchain/setup.sh: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
