@@ -116,6 +116,21 @@ convoy_test(test_stale_neighbours LABELS unit SOURCES unit/test_stale_neighbours
 convoy_test(test_stall_guard LABELS unit SOURCES unit/test_stall_guard.cpp LIBS convoy::runtime convoy::stack)
 # The field log: records, CDR, the MCAP writer and reader.
 convoy_test(test_fieldlog LABELS unit fieldlog SOURCES unit/test_fieldlog.cpp LIBS convoy::fieldlog)
+# The field log read by the reference MCAP reader, @mcap/core under Node.js
+# (tests/mcap_reader, installed by toolchain/setup.sh): a convoyd run's file and copies of
+# it cut at random offsets read as our reader reads them. Skipped, and shown skipped, when
+# tests/mcap_reader/node_modules is absent.
+find_program(NODE_EXECUTABLE NAMES node nodejs)
+if(NOT NODE_EXECUTABLE)
+  set(NODE_EXECUTABLE node)  # the test then fails naming it: toolchain/setup.sh installs Node.js
+endif()
+add_executable(test_mcap_reference integration/test_mcap_reference.cpp)
+target_link_libraries(test_mcap_reference PRIVATE GTest::gtest_main convoy::fieldlog nlohmann_json::nlohmann_json convoy_warnings)
+target_include_directories(test_mcap_reference PRIVATE support)
+target_compile_definitions(test_mcap_reference PRIVATE CONVOYD_PATH="$<TARGET_FILE:convoyd>" NODE_PATH="${NODE_EXECUTABLE}"
+                           MCAP_READER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/mcap_reader" CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+add_dependencies(test_mcap_reference convoyd)
+gtest_discover_tests(test_mcap_reference PROPERTIES LABELS fieldlog SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" DISCOVERY_TIMEOUT 60)
 # One truck, three hosts: the simulator's and convoyd's control task give identical commands.
 convoy_test(test_hosts LABELS hosts SOURCES unit/test_hosts.cpp LIBS convoy_convoyd convoy::sim)
 convoy_test(test_neighbour_table LABELS unit SOURCES unit/test_neighbour_table.cpp LIBS convoy::neighbours convoy_convoyd)
