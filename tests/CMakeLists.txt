@@ -118,7 +118,7 @@ convoy_test(test_mode_machine LABELS unit SOURCES unit/test_mode_machine.cpp LIB
 convoy_test(test_stale_neighbours LABELS unit SOURCES unit/test_stale_neighbours.cpp LIBS convoy::stack)
 convoy_test(test_stall_guard LABELS unit SOURCES unit/test_stall_guard.cpp LIBS convoy::runtime convoy::stack)
 # The field log: records, CDR, the MCAP writer and reader.
-convoy_test(test_fieldlog LABELS unit fieldlog SOURCES unit/test_fieldlog.cpp LIBS convoy::fieldlog)
+convoy_test(test_fieldlog LABELS fieldlog SOURCES unit/test_fieldlog.cpp LIBS convoy::fieldlog)
 # The field log read by the reference MCAP reader, @mcap/core under Node.js
 # (tests/mcap_reader, installed by toolchain/setup.sh): a convoyd run's file and copies of
 # it cut at random offsets read as our reader reads them. Skipped, and shown skipped, when
@@ -178,6 +178,10 @@ list(FILTER convoyd_tests EXCLUDE REGEX "^ConvoydRealtime\\.")
 set(convoyd_perception_tests ${convoyd_tests})
 list(FILTER convoyd_perception_tests INCLUDE REGEX "^ConvoydPerception\\.")
 list(FILTER convoyd_tests EXCLUDE REGEX "^ConvoydPerception\\.")
+set(convoyd_log_tests ${convoyd_tests})
+list(FILTER convoyd_log_tests INCLUDE REGEX "^ConvoydLog\\.")
+list(FILTER convoyd_tests EXCLUDE REGEX "^ConvoydLog\\.")
+set_tests_properties(${convoyd_log_tests} PROPERTIES LABELS "fieldlog;cli")
 set_tests_properties(${convoyd_tests} PROPERTIES LABELS "cli;fault" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 set_tests_properties(${convoyd_rt_tests} PROPERTIES LABELS "realtime" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 set_tests_properties(${convoyd_perception_tests} PROPERTIES LABELS "perception;cli")
