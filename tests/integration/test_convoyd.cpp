@@ -513,7 +513,7 @@ TEST(ConvoydRealtime, CounterCatchesADeliberateAllocationInTheControlTask) {
 }
 
 TEST(ConvoydRealtime, SixtySecondsWithoutAllocationOrMajorPageFault) {
-  const std::string json = tmp("soak.json"), log = tmp("soak.csv");
+  const std::string json = tmp("soak.json"), log = tmp("soak.mcap");
   const Result r = run_convoyd({"--hal", "mock", "--profile", "60", "--profile-json", json, "--log", log, "--comms", "off"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = read_json(json);
@@ -526,11 +526,14 @@ TEST(ConvoydRealtime, SixtySecondsWithoutAllocationOrMajorPageFault) {
   EXPECT_EQ(j["major_faults_after_init"].get<int>(), 0);
   EXPECT_EQ(j["log_dropped"].get<int>(), 0);
   EXPECT_EQ(j["guard_trip"], "none");
-  // Every control period reached the log: 60 s at 50 Hz, plus the header.
-  int lines = 0;
-  std::ifstream f(log);
-  for (std::string l; std::getline(f, l);) ++lines;
-  EXPECT_GE(lines, 3001);  // the header and at least 3000 records
+  // Every control period reached the field log (the logger task encoding and writing
+  // MCAP all along, and still nothing allocated): 60 s at 50 Hz, none missing.
+  const convoy::fieldlog::LogFile f = convoy::fieldlog::read_log(log);
+  EXPECT_TRUE(f.read.complete) << f.read.problem;
+  EXPECT_GE(f.periods.size(), 3000u);
+  for (std::size_t k = 0; k < f.periods.size(); ++k) ASSERT_EQ(f.periods[k].period, k);
+  EXPECT_EQ(j["log"]["dropped"].get<int>(), 0);
+  EXPECT_FALSE(j["log"]["failed"].get<bool>());
 }
 
 // Perception in the process: the mock HAL's simulated VLP-16 sends real 1206-byte packets
