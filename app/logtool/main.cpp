@@ -1,5 +1,6 @@
-// convoy-log: reads convoyd's field logs (MCAP, app/fieldlog).
+// convoy-log: reads convoyd's field logs (MCAP, app/fieldlog). README.md beside this file.
 //
+//   convoy-log info FILE [--json]
 //   convoy-log replay FILE... [--json] [--controller FILE]
 //
 // Exit status: 0 done (for replay: no mismatch), 1 replay found a mismatch, 2 a file
@@ -14,6 +15,7 @@
 
 #include "convoy/fieldlog/log_file.hpp"
 #include "convoy/stack/mode_machine.hpp"
+#include "info.hpp"
 #include "replay.hpp"
 
 namespace {
@@ -80,11 +82,28 @@ int replay(const std::vector<std::string>& files, bool json, const std::string& 
   return r.mismatches == 0 && r.mode_mismatches == 0 ? 0 : 1;
 }
 
+int info(const std::string& file, bool json) {
+  const auto logs = read_all({file});
+  const logtool::Info i = logtool::info(logs.front());
+  if (json) {
+    std::printf("%s\n", logtool::to_json(i).dump(2).c_str());
+  } else {
+    std::printf("%s", logtool::to_text(i).c_str());
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"convoy-log: reads convoyd's field logs (MCAP)"};
   app.require_subcommand(1);
+
+  std::string info_file;
+  bool info_json = false;
+  auto* in = app.add_subcommand("info", "what a log holds: channels, modes, counters, deadlines, solver, rejections");
+  in->add_option("file", info_file, "the log")->required()->check(CLI::ExistingFile);
+  in->add_flag("--json", info_json, "print JSON (README.md: the fields)");
 
   std::vector<std::string> replay_files;
   bool replay_json = false;
@@ -102,6 +121,7 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
+    if (*in) return info(info_file, info_json);
     if (*rp) return replay(replay_files, replay_json, replay_controller);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "convoy-log: %s\n", e.what());
