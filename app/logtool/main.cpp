@@ -1,10 +1,11 @@
 // convoy-log: reads convoyd's field logs (MCAP, app/fieldlog). README.md beside this file.
 //
 //   convoy-log info FILE [--json]
+//   convoy-log metrics FILE... [--json]          (one file per truck of one run)
 //   convoy-log replay FILE... [--json] [--controller FILE]
 //
 // Exit status: 0 done (for replay: no mismatch), 1 replay found a mismatch, 2 a file
-// that cannot be read or a bad command line.
+// that cannot be read, logs metrics refuses to put together, or a bad command line.
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -16,6 +17,7 @@
 #include "convoy/fieldlog/log_file.hpp"
 #include "convoy/stack/mode_machine.hpp"
 #include "info.hpp"
+#include "metrics.hpp"
 #include "replay.hpp"
 
 namespace {
@@ -93,6 +95,16 @@ int info(const std::string& file, bool json) {
   return 0;
 }
 
+int metrics(const std::vector<std::string>& files, bool json) {
+  const logtool::Metrics m = logtool::metrics(read_all(files));
+  if (json) {
+    std::printf("%s\n", logtool::to_json(m).dump(2).c_str());
+  } else {
+    std::printf("%s", logtool::to_text(m).c_str());
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -104,6 +116,13 @@ int main(int argc, char** argv) {
   auto* in = app.add_subcommand("info", "what a log holds: channels, modes, counters, deadlines, solver, rejections");
   in->add_option("file", info_file, "the log")->required()->check(CLI::ExistingFile);
   in->add_flag("--json", info_json, "print JSON (README.md: the fields)");
+
+  std::vector<std::string> metrics_files;
+  bool metrics_json = false;
+  auto* mt = app.add_subcommand(
+      "metrics", "the paper's metrics (em1, em2, min gap) across the trucks' logs of one run, from their estimates");
+  mt->add_option("files", metrics_files, "one log per truck")->required()->check(CLI::ExistingFile);
+  mt->add_flag("--json", metrics_json, "print JSON: em1_mean, em2_mean, min_gap_m, pairs, ...");
 
   std::vector<std::string> replay_files;
   bool replay_json = false;
@@ -122,6 +141,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (*in) return info(info_file, info_json);
+    if (*mt) return metrics(metrics_files, metrics_json);
     if (*rp) return replay(replay_files, replay_json, replay_controller);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "convoy-log: %s\n", e.what());
