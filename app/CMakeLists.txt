@@ -88,7 +88,7 @@ install(TARGETS convoy-station RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # convoy-log: reads the field logs convoyd writes (info, metrics, export, plot, replay).
 # convoy::neighbours (plain C++, no DDS) for comms::Reject's names.
-add_library(convoy_logtool STATIC logtool/replay.cpp logtool/info.cpp logtool/metrics.cpp)
+add_library(convoy_logtool STATIC logtool/replay.cpp logtool/info.cpp logtool/metrics.cpp logtool/export_csv.cpp)
 target_include_directories(convoy_logtool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/logtool)
 target_link_libraries(convoy_logtool PUBLIC convoy::fieldlog convoy::stack convoy::sim convoy::config
                       nlohmann_json::nlohmann_json PRIVATE convoy::neighbours convoy_warnings)

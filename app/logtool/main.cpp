@@ -2,6 +2,7 @@
 //
 //   convoy-log info FILE [--json]
 //   convoy-log metrics FILE... [--json]          (one file per truck of one run)
+//   convoy-log export FILE --csv DIR
 //   convoy-log replay FILE... [--json] [--controller FILE]
 //
 // Exit status: 0 done (for replay: no mismatch), 1 replay found a mismatch, 2 a file
@@ -16,6 +17,7 @@
 
 #include "convoy/fieldlog/log_file.hpp"
 #include "convoy/stack/mode_machine.hpp"
+#include "export_csv.hpp"
 #include "info.hpp"
 #include "metrics.hpp"
 #include "replay.hpp"
@@ -105,6 +107,17 @@ int metrics(const std::vector<std::string>& files, bool json) {
   return 0;
 }
 
+int export_csv(const std::string& file, const std::string& dir) {
+  const auto logs = read_all({file});
+  const auto files = logtool::export_csv(logs.front(), dir);
+  for (const auto& f : files) {
+    std::printf("%s: %llu rows from %llu messages\n", f.path.c_str(), static_cast<unsigned long long>(f.rows),
+                static_cast<unsigned long long>(f.messages));
+  }
+  if (files.empty()) std::printf("%s holds no messages: nothing written\n", file.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -124,6 +137,11 @@ int main(int argc, char** argv) {
   mt->add_option("files", metrics_files, "one log per truck")->required()->check(CLI::ExistingFile);
   mt->add_flag("--json", metrics_json, "print JSON: em1_mean, em2_mean, min_gap_m, pairs, ...");
 
+  std::string export_file, export_dir;
+  auto* ex = app.add_subcommand("export", "write every channel as CSV, one file per channel");
+  ex->add_option("file", export_file, "the log")->required()->check(CLI::ExistingFile);
+  ex->add_option("--csv", export_dir, "the directory the CSV files go to (created)")->required();
+
   std::vector<std::string> replay_files;
   bool replay_json = false;
   std::string replay_controller;
@@ -142,6 +160,7 @@ int main(int argc, char** argv) {
   try {
     if (*in) return info(info_file, info_json);
     if (*mt) return metrics(metrics_files, metrics_json);
+    if (*ex) return export_csv(export_file, export_dir);
     if (*rp) return replay(replay_files, replay_json, replay_controller);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "convoy-log: %s\n", e.what());
