@@ -116,6 +116,16 @@ convoy_test(test_stale_neighbours LABELS unit SOURCES unit/test_stale_neighbours
 convoy_test(test_stall_guard LABELS unit SOURCES unit/test_stall_guard.cpp LIBS convoy::runtime convoy::stack)
 # The field log: records, CDR, the MCAP writer and reader.
 convoy_test(test_fieldlog LABELS unit fieldlog SOURCES unit/test_fieldlog.cpp LIBS convoy::fieldlog)
+# convoy-log info, metrics and export as processes, on logs written with the field log's
+# writer and on a real convoyd run (label fieldlog).
+add_executable(test_convoy_log integration/test_convoy_log.cpp)
+target_link_libraries(test_convoy_log PRIVATE GTest::gtest_main convoy::fieldlog convoy::config
+                      nlohmann_json::nlohmann_json convoy_warnings)
+target_compile_definitions(test_convoy_log PRIVATE CONVOY_LOG_PATH="$<TARGET_FILE:convoy-log>"
+                           CONVOYD_PATH="$<TARGET_FILE:convoyd>" CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+add_dependencies(test_convoy_log convoy-log convoyd)
+target_include_directories(test_convoy_log PRIVATE support)
+gtest_discover_tests(test_convoy_log PROPERTIES LABELS fieldlog DISCOVERY_TIMEOUT 60)
 # One truck, three hosts: the simulator's and convoyd's control task give identical commands.
 convoy_test(test_hosts LABELS hosts SOURCES unit/test_hosts.cpp LIBS convoy_convoyd convoy::sim)
 convoy_test(test_neighbour_table LABELS unit SOURCES unit/test_neighbour_table.cpp LIBS convoy::neighbours convoy_convoyd)
