@@ -185,7 +185,7 @@ target_compile_definitions(test_launch_checker PRIVATE CONVOY_CONFIG_DIR="${PROJ
 
 # The multi-process convoy (Cyclone DDS between real processes). Label launch.
 add_executable(test_launch integration/test_launch.cpp)
-target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy_warnings)
+target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy::fieldlog convoy_warnings)
 target_compile_definitions(test_launch PRIVATE CONVOY_LAUNCH_PATH="$<TARGET_FILE:convoy-launch>"
                            CONVOY_STATION_PATH="$<TARGET_FILE:convoy-station>" CONVOYD_PATH="$<TARGET_FILE:convoyd>"
                            CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

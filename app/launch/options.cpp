@@ -33,7 +33,7 @@ void declare_flags(CLI::App& app, Options& o, FaultFlags& faults) {
   app.add_option("--cut", faults.cuts, "I@T1-T2: cut truck I off the network from T1 to T2 s (needs --netns)");
   app.add_option("--pause", faults.pauses, "I@T1-T2: SIGSTOP truck I at T1 s, SIGCONT at T2 s (a stalled computer)");
   app.add_flag("--json", o.json, "print the result as one JSON object");
-  app.add_option("--out", o.out_dir, "keep each truck's output, JSON report and CSV log here (default: a temporary directory)")
+  app.add_option("--out", o.out_dir, "keep each truck's output, JSON report and field log (truckN.mcap) here (default: a temporary directory)")
       ->check(runtime::writable_dir());
   app.add_option("--convoyd", o.convoyd, "the convoyd binary")->capture_default_str();
 }

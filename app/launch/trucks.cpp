@@ -16,7 +16,7 @@
 namespace convoy::launch {
 namespace {
 
-std::vector<std::string> convoyd_argv(const TruckCommand& c, const TruckProcess& t, const std::string& csv) {
+std::vector<std::string> convoyd_argv(const TruckCommand& c, const TruckProcess& t, const std::string& log) {
   return {c.convoyd,
           "--hal", "mock",
           "--config", c.config_file,
@@ -27,7 +27,7 @@ std::vector<std::string> convoyd_argv(const TruckCommand& c, const TruckProcess&
           "--convoy-id", std::to_string(c.convoy_id),
           "--dds-config", c.dds_config,
           "--profile-json", t.json,
-          "--log", csv};
+          "--log", log};
 }
 
 void log_command(std::FILE* log, int truck, const std::vector<std::string>& argv) {
@@ -75,7 +75,8 @@ void Trucks::start_all(const TruckCommand& command, const Netns* nets, std::FILE
     t.err = stem + ".err";
     std::vector<std::string> argv;
     if (nets) argv = {"ip", "netns", "exec", nets->namespace_of(t.index)};
-    const auto convoyd = convoyd_argv(command, t, stem + ".csv");
+    // The field log (MCAP): convoy-log info, metrics and export read it.
+    const auto convoyd = convoyd_argv(command, t, stem + ".mcap");
     argv.insert(argv.end(), convoyd.begin(), convoyd.end());
     log_command(log, t.index, argv);
     t.pid = spawn(std::move(argv), t.out, t.err);

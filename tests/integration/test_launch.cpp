@@ -25,6 +25,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "convoy/fieldlog/log_file.hpp"
+
 namespace {
 
 // The truck file every truck runs: the shipped one, or under a sanitizer one with a
@@ -48,7 +50,7 @@ std::string unasked_stop(const nlohmann::json& r, int stalled_on_purpose) {
   return "";
 }
 
-// `inspect`, when given, sees the output directory (truckN.csv logs ...) before it goes.
+// `inspect`, when given, sees the output directory (truckN.mcap logs ...) before it goes.
 //
 // This 2-CPU VM sometimes stops every process for about 100 ms: a thread at SCHED_FIFO
 // 99 sleeping 1 ms at a time, with nothing else of ours running, saw 5 stops of 0.10 s
@@ -106,28 +108,14 @@ std::string slurp(const std::string& path) {
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
 
-// The highest speed (column v of a convoyd log's text) between t0 and t1 [s of the log],
-// and how many rows that window held (0: nothing was checked).
-std::pair<double, int> top_speed(const std::string& csv, double t0, double t1) {
-  std::istringstream f(csv);
-  std::string line;
-  std::getline(f, line);  // header: t,mode,reason,stack_mode,solve_status,iterations,px,py,yaw,v,...
+// The highest speed (the odometry's v of a convoyd field log's periods) between t0 and t1
+// [s of the log], and how many periods that window held (0: nothing was checked).
+std::pair<double, int> top_speed(const std::vector<convoy::fieldlog::Period>& periods, double t0, double t1) {
   double hi = -1e9;
   int rows = 0;
-  while (std::getline(f, line)) {
-    std::stringstream ss(line);
-    std::string field;
-    double t = 0.0, v = 0.0;
-    int col = 0;
-    for (; col <= 9 && std::getline(ss, field, ','); ++col) {
-      if (col != 0 && col != 9) continue;  // mode and reason are words
-      char* end = nullptr;
-      const double x = std::strtod(field.c_str(), &end);
-      if (end == field.c_str()) break;  // a cut-off last line
-      (col == 0 ? t : v) = x;
-    }
-    if (col <= 9 || t < t0 || t > t1) continue;
-    hi = std::max(hi, v);
+  for (const auto& p : periods) {
+    if (p.t < t0 || p.t > t1) continue;
+    hi = std::max(hi, p.odom_v);
     ++rows;
   }
   return {hi, rows};
@@ -411,9 +399,9 @@ TEST(Launch, NetnsLauncherKilledItsTrucksDieAndTheNextRunRemovesItsNamespaces) {
 
 TEST(Launch, NetnsCutDegradesThenRejoins) {
   if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
-  std::string logs[3];
+  std::vector<convoy::fieldlog::Period> logs[3];
   const auto r = launch("--trucks 3 --duration 22 --netns --cut 3@10-15", [&](const std::string& dir) {
-    for (int i = 1; i <= 3; ++i) logs[i - 1] = slurp(dir + "/truck" + std::to_string(i) + ".csv");
+    for (int i = 1; i <= 3; ++i) logs[i - 1] = convoy::fieldlog::read_log(dir + "/truck" + std::to_string(i) + ".mcap").periods;
   });
   ASSERT_TRUE(r.is_object());
   EXPECT_TRUE(r["netns"].get<bool>());
