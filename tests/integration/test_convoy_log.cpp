@@ -38,12 +38,20 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("convoy-log-test-" + std::to_string(::getpid()) + "-" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+// A directory of this test's own, removed at its end unless the test failed (then kept to look at).
+struct Scratch {
+  fs::path dir;
+  explicit Scratch(const std::string& name)
+      : dir(fs::temp_directory_path() / ("convoy-log-test-" + std::to_string(::getpid()) + "-" + name)) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+  ~Scratch() {
+    if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+  }
+};
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
@@ -126,7 +134,8 @@ nlohmann::json run_json(const std::string& args) {
 }
 
 TEST(ConvoyLogMetrics, ThreeTrucksAtKnownGapsGiveTheSimulatorsMetrics) {
-  const fs::path d = temp_dir("metrics3");
+  const Scratch scratch("metrics3");
+  const fs::path& d = scratch.dir;
   // Truck 2 3.0 m behind truck 1, truck 3 3.5 m behind truck 2. Their periods are out of
   // phase with truck 1's, read late (exec) and drive on older odometry: the poses line
   // up only when each is placed at its sample's CLOCK_REALTIME. The followers log a v_t
@@ -176,7 +185,8 @@ TEST(ConvoyLogMetrics, ThreeTrucksAtKnownGapsGiveTheSimulatorsMetrics) {
 }
 
 TEST(ConvoyLogMetrics, TwoTrucksHaveNoEm1) {
-  const fs::path d = temp_dir("metrics2");
+  const Scratch scratch("metrics2");
+  const fs::path& d = scratch.dir;
   const auto f1 = write_truck(d, truck(1, "7", 0.0, 0.0, 5.0), 2);
   Truck t2 = truck(2, "7", 4.2, 0.0, 5.0);
   t2.release_offset_s = 0.011;
@@ -190,7 +200,8 @@ TEST(ConvoyLogMetrics, TwoTrucksHaveNoEm1) {
 }
 
 TEST(ConvoyLogMetrics, LogsThatDoNotBelongTogetherAreRefusedNamingTheFile) {
-  const fs::path d = temp_dir("refuse");
+  const Scratch scratch("refuse");
+  const fs::path& d = scratch.dir;
   const auto f1 = write_truck(d, truck(1, "7", 0.0, 0.0, 3.0), 2);
   const auto f2 = write_truck(d, truck(2, "7", 3.0, 0.0, 3.0), 2);
   const auto other = write_truck(d, truck(2, "8", 3.0, 0.0, 3.0), 2);
@@ -222,7 +233,8 @@ TEST(ConvoyLogMetrics, LogsThatDoNotBelongTogetherAreRefusedNamingTheFile) {
 // --- info on a log with known contents --------------------------------------------------
 
 TEST(ConvoyLogInfo, ReportsModesCountersDeadlinesSolverAndACut) {
-  const fs::path d = temp_dir("info");
+  const Scratch scratch("info");
+  const fs::path& d = scratch.dir;
   FieldLogOptions o;
   o.path = (d / "t.mcap").string();
   o.run = {{"version", "9.9 (test)"}, {"truck_index", "2"}, {"convoy_id", "5"}, {"convoy_size", "3"}};
@@ -356,7 +368,8 @@ std::size_t column(const std::vector<std::string>& header, const std::string& na
 }
 
 TEST(ConvoyLogExport, GridsAndMissionsGetARowPerElement) {
-  const fs::path d = temp_dir("export_seq");
+  const Scratch scratch("export_seq");
+  const fs::path& d = scratch.dir;
   FieldLogOptions o;
   o.path = (d / "t.mcap").string();
   FieldLogWriter w;
@@ -422,22 +435,22 @@ TEST(ConvoyLogExport, GridsAndMissionsGetARowPerElement) {
 // --- a real convoyd log ------------------------------------------------------------------
 
 struct ConvoydLog {
+  explicit ConvoydLog(const std::string& name) : scratch(name), dir(scratch.dir), file(dir / "t1.mcap") {}
+  Scratch scratch;
   fs::path dir, file;
   LogFile log;
 };
 
-ConvoydLog convoyd_log(const std::string& name) {
-  ConvoydLog c;
-  c.dir = temp_dir(name);
-  c.file = c.dir / "t1.mcap";
+// convoyd --hal mock --comms off for 3 s, its field log read back.
+void convoyd_log(ConvoydLog& c) {
   const auto r = run_program(CONVOYD_PATH, "--hal mock --comms off --profile 3 --log " + c.file.string());
   EXPECT_EQ(r.exit_code, 0) << r.err;
   c.log = read_log(c.file.string());
-  return c;
 }
 
 TEST(ConvoyLogReal, InfoOfAConvoydRun) {
-  const ConvoydLog c = convoyd_log("real_info");
+  ConvoydLog c("real_info");
+  convoyd_log(c);
   ASSERT_FALSE(c.log.periods.empty());
   const auto j = run_json("info --json " + c.file.string());
   ASSERT_TRUE(j.is_object());
@@ -473,7 +486,8 @@ TEST(ConvoyLogReal, InfoOfAConvoydRun) {
 }
 
 TEST(ConvoyLogReal, ExportHasARowPerMessageAndReadsBackBitForBit) {
-  const ConvoydLog c = convoyd_log("real_export");
+  ConvoydLog c("real_export");
+  convoyd_log(c);
   ASSERT_FALSE(c.log.periods.empty());
   const fs::path csv = c.dir / "csv";
   const auto r = run_program(kLog, "export " + c.file.string() + " --csv " + csv.string());
