@@ -134,6 +134,16 @@ target_compile_definitions(test_mcap_reference PRIVATE CONVOYD_PATH="$<TARGET_FI
                            MCAP_READER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/mcap_reader" CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 add_dependencies(test_mcap_reference convoyd)
 gtest_discover_tests(test_mcap_reference PROPERTIES LABELS fieldlog SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" DISCOVERY_TIMEOUT 60)
+# convoy-log info, metrics and export as processes, on logs written with the field log's
+# writer and on a real convoyd run (label fieldlog).
+add_executable(test_convoy_log integration/test_convoy_log.cpp)
+target_link_libraries(test_convoy_log PRIVATE GTest::gtest_main convoy::fieldlog convoy::config
+                      nlohmann_json::nlohmann_json convoy_warnings)
+target_compile_definitions(test_convoy_log PRIVATE CONVOY_LOG_PATH="$<TARGET_FILE:convoy-log>"
+                           CONVOYD_PATH="$<TARGET_FILE:convoyd>" CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+add_dependencies(test_convoy_log convoy-log convoyd)
+target_include_directories(test_convoy_log PRIVATE support)
+gtest_discover_tests(test_convoy_log PROPERTIES LABELS fieldlog DISCOVERY_TIMEOUT 60)
 # One truck, three hosts: the simulator's and convoyd's control task give identical commands.
 convoy_test(test_hosts LABELS hosts SOURCES unit/test_hosts.cpp LIBS convoy_convoyd convoy::sim)
 convoy_test(test_neighbour_table LABELS unit SOURCES unit/test_neighbour_table.cpp LIBS convoy::neighbours convoy_convoyd)
@@ -199,7 +209,7 @@ target_compile_definitions(test_launch_checker PRIVATE CONVOY_CONFIG_DIR="${PROJ
 
 # The multi-process convoy (Cyclone DDS between real processes). Label launch.
 add_executable(test_launch integration/test_launch.cpp)
-target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy_warnings)
+target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy::fieldlog convoy_warnings)
 target_compile_definitions(test_launch PRIVATE CONVOY_LAUNCH_PATH="$<TARGET_FILE:convoy-launch>"
                            CONVOY_STATION_PATH="$<TARGET_FILE:convoy-station>" CONVOYD_PATH="$<TARGET_FILE:convoyd>"
                            CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

@@ -1,9 +1,13 @@
-// convoy-log: reads convoyd's field logs (MCAP, app/fieldlog).
+// convoy-log: reads convoyd's field logs (MCAP, app/fieldlog). README.md beside this file.
 //
+//   convoy-log info FILE [--json]
+//   convoy-log metrics FILE... [--json]          (one file per truck of one run)
+//   convoy-log export FILE --csv DIR
+//   convoy-log plot FILE... --out DIR
 //   convoy-log replay FILE... [--json] [--controller FILE] [--truck-config FILE]
 //
 // Exit status: 0 done (for replay: no mismatch), 1 replay found a mismatch, 2 a file
-// that cannot be read or a bad command line.
+// that cannot be read, logs metrics refuses to put together, or a bad command line.
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -14,6 +18,9 @@
 
 #include "convoy/fieldlog/log_file.hpp"
 #include "convoy/stack/mode_machine.hpp"
+#include "export_csv.hpp"
+#include "info.hpp"
+#include "metrics.hpp"
 #include "replay.hpp"
 
 namespace {
@@ -85,11 +92,61 @@ int replay(const std::vector<std::string>& files, bool json, const std::string& 
   return r.mismatches == 0 && r.mode_mismatches == 0 ? 0 : 1;
 }
 
+int info(const std::string& file, bool json) {
+  const auto logs = read_all({file});
+  const logtool::Info i = logtool::info(logs.front());
+  if (json) {
+    std::printf("%s\n", logtool::to_json(i).dump(2).c_str());
+  } else {
+    std::printf("%s", logtool::to_text(i).c_str());
+  }
+  return 0;
+}
+
+int metrics(const std::vector<std::string>& files, bool json) {
+  const logtool::Metrics m = logtool::metrics(read_all(files));
+  if (json) {
+    std::printf("%s\n", logtool::to_json(m).dump(2).c_str());
+  } else {
+    std::printf("%s", logtool::to_text(m).c_str());
+  }
+  return 0;
+}
+
+int export_csv(const std::string& file, const std::string& dir) {
+  const auto logs = read_all({file});
+  const auto files = logtool::export_csv(logs.front(), dir);
+  for (const auto& f : files) {
+    std::printf("%s: %llu rows from %llu messages\n", f.path.c_str(), static_cast<unsigned long long>(f.rows),
+                static_cast<unsigned long long>(f.messages));
+  }
+  if (files.empty()) std::printf("%s holds no messages: nothing written\n", file.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"convoy-log: reads convoyd's field logs (MCAP)"};
   app.require_subcommand(1);
+
+  std::string info_file;
+  bool info_json = false;
+  auto* in = app.add_subcommand("info", "what a log holds: channels, modes, counters, deadlines, solver, rejections");
+  in->add_option("file", info_file, "the log")->required()->check(CLI::ExistingFile);
+  in->add_flag("--json", info_json, "print JSON (README.md: the fields)");
+
+  std::vector<std::string> metrics_files;
+  bool metrics_json = false;
+  auto* mt = app.add_subcommand(
+      "metrics", "the paper's metrics (em1, em2, min gap) across the trucks' logs of one run, from their estimates");
+  mt->add_option("files", metrics_files, "one log per truck")->required()->check(CLI::ExistingFile);
+  mt->add_flag("--json", metrics_json, "print JSON: em1_mean, em2_mean, min_gap_m, pairs, ...");
+
+  std::string export_file, export_dir;
+  auto* ex = app.add_subcommand("export", "write every channel as CSV, one file per channel");
+  ex->add_option("file", export_file, "the log")->required()->check(CLI::ExistingFile);
+  ex->add_option("--csv", export_dir, "the directory the CSV files go to (created)")->required();
 
   std::vector<std::string> replay_files;
   bool replay_json = false;
@@ -111,6 +168,9 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
+    if (*in) return info(info_file, info_json);
+    if (*mt) return metrics(metrics_files, metrics_json);
+    if (*ex) return export_csv(export_file, export_dir);
     if (*rp) return replay(replay_files, replay_json, replay_controller, replay_truck);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "convoy-log: %s\n", e.what());
