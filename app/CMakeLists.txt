@@ -95,10 +95,11 @@ install(TARGETS convoy-station RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # convoy-log: reads the field logs convoyd writes (info, metrics, export, plot, replay).
 # convoy::neighbours (plain C++, no DDS) for comms::Reject's names.
-add_library(convoy_logtool STATIC logtool/replay.cpp logtool/info.cpp logtool/metrics.cpp logtool/export_csv.cpp)
+add_library(convoy_logtool STATIC logtool/replay.cpp logtool/info.cpp logtool/metrics.cpp logtool/export_csv.cpp
+            logtool/plot_log.cpp)
 target_include_directories(convoy_logtool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/logtool)
 target_link_libraries(convoy_logtool PUBLIC convoy::fieldlog convoy::stack convoy::sim convoy::config
-                      nlohmann_json::nlohmann_json PRIVATE convoy::neighbours convoy_warnings)
+                      nlohmann_json::nlohmann_json PRIVATE convoy::neighbours convoy::plot convoy_warnings)
 add_executable(convoy-log logtool/main.cpp)
 target_link_libraries(convoy-log PRIVATE convoy_logtool CLI11::CLI11 convoy_warnings)
 install(TARGETS convoy-log RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -52,6 +52,7 @@ void ControlTask::inject_faults(double t) {
 void ControlTask::activate(std::int64_t release_ns) {
   Channels& ch = p_.ch;
   const double t = p_.seconds_since_start(release_ns);
+  const std::int64_t real_ns = runtime::realtime_ns();  // the log's wall-clock stamp of this period
   inject_faults(t);
 
   if (ch.ego.load(ego_)) {
@@ -122,7 +123,7 @@ void ControlTask::activate(std::int64_t release_ns) {
   if (out.mode_changed && out.mode == stack::RunMode::kPlanner) p_.planner.entries.fetch_add(1, std::memory_order_relaxed);
   if (out.mode_changed && out.previous == stack::RunMode::kSafeStop) reset_pending_ = 0;
   Logged logged{in.new_mission != nullptr, in.new_mission ? in.new_mission->seq : 0u, control::view_valid(in.grid),
-                grid_ != nullptr ? grid_->seq : 0u, step_ns};
+                grid_ != nullptr ? grid_->seq : 0u, step_ns, real_ns};
   record(in, out, logged, release_ns);
 }
 
@@ -152,7 +153,7 @@ void ControlTask::record(const stack::TruckInputs& in, const stack::TruckOutputs
     fieldlog::Period& r = period_;
     stack::record_inputs(in, r);
     stack::record_outputs(out, std::span<const control::State>(ps.x.data(), static_cast<std::size_t>(ps.n)), r);
-    r.t_real_ns = runtime::realtime_ns();
+    r.t_real_ns = logged.real_ns;
     r.period = period_count_;
     r.mission_taken = logged.mission_taken;
     r.mission_seq = logged.mission_seq;

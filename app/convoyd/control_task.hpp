@@ -27,6 +27,7 @@ class ControlTask {
     bool grid_used;
     std::uint64_t grid_seq;
     std::int64_t step_ns;
+    std::int64_t real_ns;  // CLOCK_REALTIME as the activation started
   };
   void record(const stack::TruckInputs& in, const stack::TruckOutputs& out, const Logged& logged,
               std::int64_t release_ns);

@@ -21,6 +21,7 @@
 #include "export_csv.hpp"
 #include "info.hpp"
 #include "metrics.hpp"
+#include "plot_log.hpp"
 #include "replay.hpp"
 
 namespace {
@@ -124,6 +125,11 @@ int export_csv(const std::string& file, const std::string& dir) {
   return 0;
 }
 
+int plot(const std::vector<std::string>& files, const std::string& dir) {
+  for (const auto& f : logtool::plot_logs(read_all(files), dir)) std::printf("%s\n", f.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -148,6 +154,14 @@ int main(int argc, char** argv) {
   ex->add_option("file", export_file, "the log")->required()->check(CLI::ExistingFile);
   ex->add_option("--csv", export_dir, "the directory the CSV files go to (created)")->required();
 
+  std::vector<std::string> plot_files;
+  std::string plot_dir;
+  auto* pl = app.add_subcommand("plot", "SVG pictures of a run: paths, gaps, speeds, modes, solve times");
+  pl->add_option("files", plot_files, "the trucks' logs of one run (one is enough for all but the gaps)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  pl->add_option("--out", plot_dir, "the directory the pictures go to (created)")->required();
+
   std::vector<std::string> replay_files;
   bool replay_json = false;
   std::string replay_controller, replay_truck;
@@ -171,6 +185,7 @@ int main(int argc, char** argv) {
     if (*in) return info(info_file, info_json);
     if (*mt) return metrics(metrics_files, metrics_json);
     if (*ex) return export_csv(export_file, export_dir);
+    if (*pl) return plot(plot_files, plot_dir);
     if (*rp) return replay(replay_files, replay_json, replay_controller, replay_truck);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "convoy-log: %s\n", e.what());

@@ -52,14 +52,14 @@ std::string real_s(std::int64_t ns) {
   return buf;
 }
 
-// A pose at its odometry sample's time: t_real_ns is read when the period's record is
-// made, exec_ns after the release (mission time t); the sample is t - odom_t older.
+// A pose at its odometry sample's time: t_real_ns is read as the activation (mission time
+// t) starts; the sample is t - odom_t older.
 std::vector<Pose> poses_of(const fieldlog::LogFile& f) {
   std::vector<Pose> out;
   out.reserve(f.periods.size());
   for (const auto& p : f.periods) {
     if (!p.ego_have) continue;
-    const std::int64_t t = p.t_real_ns - p.exec_ns - std::llround((p.t - p.odom_t) * 1e9);
+    const std::int64_t t = p.t_real_ns - std::llround((p.t - p.odom_t) * 1e9);
     // The same sample again (odometry slower than control) or one out of order: the first stands.
     if (!out.empty() && t <= out.back().t) continue;
     out.push_back({t, p.odom_px, p.odom_py, p.odom_yaw});
@@ -79,7 +79,7 @@ world::Box footprint(const Pose& p, const Footprint& fp) {
 
 }  // namespace
 
-Metrics metrics(const std::vector<fieldlog::LogFile>& logs) {
+Metrics metrics(const std::vector<fieldlog::LogFile>& logs, bool keep_series) {
   if (logs.size() < 2) {
     throw MetricsRefused("metrics: needs the logs of two trucks at least, one file per truck; got " +
                          std::to_string(logs.size()));
@@ -223,7 +223,7 @@ Metrics metrics(const std::vector<fieldlog::LogFile>& logs) {
 
   // v_t: the foremost truck's target speed, held from each period's release.
   std::vector<std::pair<std::int64_t, double>> vt;
-  for (const auto& p : lead.periods) vt.emplace_back(p.t_real_ns - p.exec_ns, p.target_speed);
+  for (const auto& p : lead.periods) vt.emplace_back(p.t_real_ns, p.target_speed);
   std::size_t vj = 0;
 
   m.pairs.resize(static_cast<std::size_t>(L - 1));
@@ -246,9 +246,14 @@ Metrics metrics(const std::vector<fieldlog::LogFile>& logs) {
       continue;
     }
     ++m.samples;
+    if (keep_series) {
+      m.series_t.push_back(static_cast<double>(t - m.start_ns) * 1e-9);
+      m.series_gap.resize(static_cast<std::size_t>(L - 1));
+    }
     while (vj + 1 < vt.size() && vt[vj + 1].first <= t) ++vj;
     const double v_t = vt.empty() ? 0.0 : vt[vj].second;
     const double d_desired = m.k_min_gap + m.lambda1 * v_t;
+    if (keep_series) m.series_desired.push_back(d_desired);
     vt_sum += v_t;
     dd_sum += d_desired;
     auto dist = [&](int a, int b) {
@@ -261,6 +266,7 @@ Metrics metrics(const std::vector<fieldlog::LogFile>& logs) {
       const auto u = static_cast<std::size_t>(i);
       MetricsPair& pr = m.pairs[u - 1];
       const double gap = dist(i - 1, i);
+      if (keep_series) m.series_gap[u - 1].push_back(gap);
       const double e2 = std::abs(gap - d_desired);
       em2_sum += e2;
       ++em2_n;

@@ -4,7 +4,7 @@
 // the trucks estimated: a log holds every truck's odometry pose, not ground truth.
 //
 // The trucks' poses are put on one CLOCK_REALTIME time line (each pose at its odometry
-// sample's time: Period.t_real_ns less the activation's exec_ns, less t - odom_t),
+// sample's time: Period.t_real_ns, the activation's start, less t - odom_t),
 // interpolated linearly onto a common grid of the control period over the span every
 // truck has poses for, and at every grid point:
 //   gap_i   = |rear axle of truck i-1 - rear axle of truck i|        (i = 2..L)
@@ -66,6 +66,10 @@ struct Metrics {
   Footprint footprint;
   std::vector<MetricsPair> pairs;
   std::vector<std::string> notes;
+  // With keep_series: every measured grid point's time [s from start_ns] and each pair's
+  // rear-axle gap there (pairs order), for convoy-log plot.
+  std::vector<double> series_t, series_desired;  // ...and d_desired there [m]
+  std::vector<std::vector<double>> series_gap;
 };
 
 // A grid point between two poses of a truck farther apart than this many control periods
@@ -73,7 +77,7 @@ struct Metrics {
 inline constexpr double kMaxBracketPeriods = 4.0;
 
 // Throws MetricsRefused (see above), std::runtime_error for a log without what it needs.
-[[nodiscard]] Metrics metrics(const std::vector<fieldlog::LogFile>& logs);
+[[nodiscard]] Metrics metrics(const std::vector<fieldlog::LogFile>& logs, bool keep_series = false);
 [[nodiscard]] nlohmann::ordered_json to_json(const Metrics& m);
 [[nodiscard]] std::string to_text(const Metrics& m);
 

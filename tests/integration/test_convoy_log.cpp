@@ -67,7 +67,7 @@ struct Truck {
   double behind_m = 0.0;        // rear axle behind truck 1's
   double from_s = 0.0, to_s = 10.0;  // world time of its first and last period
   double release_offset_s = 0.0;     // its periods' phase against truck 1's
-  double exec_s = 0.0;               // release to record (t_real_ns is read then)
+  double exec_s = 0.0;               // release to record (exec_ns)
   double odom_age_s = 0.0;           // the odometry sample is this much older than the release
   double target_speed = kSpeed;      // the v_t it logs
 };
@@ -83,7 +83,7 @@ Truck truck(int index, const std::string& convoy_id, double behind_m, double fro
 }
 
 // Writes truck `k`'s log: a period every 20 ms from from_s, its pose the world's at its
-// odometry sample's time, t_real_ns read exec_s after the release.
+// odometry sample's time, t_real_ns read at the release.
 fs::path write_truck(const fs::path& dir, const Truck& k, int convoy_size) {
   const fs::path file = dir / ("truck" + std::to_string(k.index) + "-" + k.convoy_id + ".mcap");
   FieldLogOptions o;
@@ -103,7 +103,7 @@ fs::path write_truck(const fs::path& dir, const Truck& k, int convoy_size) {
     Period p;
     p.t = release - start;
     p.period = n;
-    p.t_real_ns = kEpoch + std::llround((release + k.exec_s) * 1e9);
+    p.t_real_ns = kEpoch + std::llround(release * 1e9);
     p.exec_ns = std::llround(k.exec_s * 1e9);
     p.ego_have = true;
     p.odom_t = p.t - k.odom_age_s;
@@ -197,6 +197,42 @@ TEST(ConvoyLogMetrics, TwoTrucksHaveNoEm1) {
   EXPECT_TRUE(j["em1_mean"].is_null());
   EXPECT_NEAR(j["em2_mean"].get<double>(), std::abs(4.2 - (c.gains.k_min_gap + c.gains.lambda1 * kSpeed)), 1e-6);
   EXPECT_NEAR(j["min_gap_m"].get<double>(), 4.2 - 0.57, 1e-6);
+}
+
+// plot: the five pictures of a run, drawn with the simulator's plotting module: ticks and
+// units on the axes, a legend per truck, rounded numbers in titles, the gaps at their
+// known values, and no NaN anywhere.
+TEST(ConvoyLogPlot, DrawsPathsGapsSpeedsModesAndSolveTimes) {
+  const Scratch scratch("plot");
+  const fs::path& d = scratch.dir;
+  const auto f1 = write_truck(d, truck(1, "7", 0.0, 0.0, 6.0), 2);
+  const auto f2 = write_truck(d, truck(2, "7", 3.0, 0.0, 6.0), 2);
+  const auto r = run_program(kLog, "plot " + f1.string() + " " + f2.string() + " --out " + (d / "pics").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* name : {"map.svg", "gaps.svg", "speeds.svg", "modes.svg", "solve.svg"}) {
+    const std::string svg = slurp((d / "pics" / name).string());
+    ASSERT_FALSE(svg.empty()) << name;
+    EXPECT_EQ(svg.rfind("<svg", 0), 0u) << name;
+    EXPECT_NE(svg.find("</svg>"), std::string::npos) << name;
+    EXPECT_EQ(svg.find("nan"), std::string::npos) << name;
+    if (std::string(name) != "map.svg") {
+      EXPECT_NE(svg.find("t [s]"), std::string::npos) << name;
+    }
+    EXPECT_NE(svg.find("truck 1"), std::string::npos) << name;
+  }
+  const std::string gaps = slurp((d / "pics" / "gaps.svg").string());
+  EXPECT_NE(gaps.find("gap [m]"), std::string::npos);
+  EXPECT_NE(gaps.find("smallest footprint gap 2.43 m"), std::string::npos) << "3.0 m less the 0.57 m truck";
+  EXPECT_NE(gaps.find("d_desired"), std::string::npos);
+  EXPECT_NE(slurp((d / "pics" / "map.svg").string()).find("x [m]"), std::string::npos);
+  EXPECT_NE(slurp((d / "pics" / "modes.svg").string()).find("CONVOY"), std::string::npos);
+  EXPECT_NE(slurp((d / "pics" / "solve.svg").string()).find("truck step [us]"), std::string::npos);
+
+  // One truck: everything but the gaps.
+  const auto one = run_program(kLog, "plot " + f1.string() + " --out " + (d / "one").string());
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  EXPECT_TRUE(fs::exists(d / "one" / "speeds.svg"));
+  EXPECT_FALSE(fs::exists(d / "one" / "gaps.svg"));
 }
 
 TEST(ConvoyLogMetrics, LogsThatDoNotBelongTogetherAreRefusedNamingTheFile) {

@@ -279,3 +279,37 @@ TEST(FieldLogFile, AFullDiskStopsTheLogAndSaysSo) {
 }
 
 }  // namespace
+
+namespace {
+
+// A log whose Period schema is this build's with other comments reads; one with a field
+// more does not, and says which channel.
+TEST(FieldLogFile, SchemasAreComparedByTheirFieldsNotTheirComments) {
+  const fs::path d = temp_dir("schemas");
+  auto write_with = [&](const std::string& name, const std::string& schema) {
+    McapWriter w;
+    EXPECT_TRUE(w.open((d / name).string(), "ros2", "test"));
+    const std::uint16_t s = w.add_schema(Period::kSchema, "ros2msg", schema);
+    const std::uint16_t c = w.add_channel(s, Period::kTopic, "cdr");
+    std::vector<std::uint8_t> bytes;
+    encode(sample_period(7), bytes);
+    w.add_message(c, 1, 1, bytes.data(), bytes.size());
+    EXPECT_TRUE(w.close());
+    return read_log((d / name).string());
+  };
+  std::string reworded = schema_text<Period>();
+  for (std::size_t at = reworded.find("# ["); at != std::string::npos; at = reworded.find("# [", at + 1)) {
+    reworded.insert(at + 2, "(old wording) ");
+  }
+  const LogFile same = write_with("reworded.mcap", reworded);
+  ASSERT_EQ(same.periods.size(), 1u);
+  EXPECT_TRUE(same.foreign_schemas.empty());
+  EXPECT_EQ(same.periods[0].period, 7u);
+
+  const LogFile other = write_with("other.mcap", schema_text<Period>() + "float64 extra  # [m] a field we do not have\n");
+  EXPECT_TRUE(other.periods.empty());
+  ASSERT_EQ(other.foreign_schemas.size(), 1u);
+  EXPECT_EQ(other.foreign_schemas[0], Period::kTopic);
+}
+
+}  // namespace

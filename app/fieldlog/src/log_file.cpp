@@ -12,9 +12,26 @@ namespace {
 // Our decoder for a topic, if the channel's schema is this build's.
 using Decode = std::function<void(const McapMessage&)>;
 
+// A schema's fields alone: each line's type and name, without its comment (units and
+// meanings may be reworded between builds; the bytes are the same).
+std::string fields_of(const std::string& schema) {
+  std::string out;
+  std::size_t at = 0;
+  while (at < schema.size()) {
+    std::size_t end = schema.find('\n', at);
+    if (end == std::string::npos) end = schema.size();
+    std::string line = schema.substr(at, end - at);
+    if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+    while (!line.empty() && (line.back() == ' ' || line.back() == '\t' || line.back() == '\r')) line.pop_back();
+    if (!line.empty()) out += line + '\n';
+    at = end + 1;
+  }
+  return out;
+}
+
 template <class R>
 void add(std::map<std::string, std::pair<std::string, Decode>>& m, std::vector<R>& out, LogFile& f) {
-  m[R::kTopic] = {schema_text<R>(), [&out, &f](const McapMessage& msg) {
+  m[R::kTopic] = {fields_of(schema_text<R>()), [&out, &f](const McapMessage& msg) {
                     R r{};
                     try {
                       decode(msg.data, msg.size, r);
@@ -54,7 +71,7 @@ LogFile read_log(const std::string& path) {
     const auto sc = schemas.find(c.schema_id);
     if (it != ours.end()) {
       if (sc != schemas.end() && sc->second.encoding == "ros2msg" && c.encoding == "cdr" &&
-          sc->second.data == it->second.first) {
+          fields_of(sc->second.data) == it->second.first) {
         d = &it->second.second;
       } else {
         f.foreign_schemas.push_back(c.topic);

@@ -64,6 +64,7 @@ McapReadResult read_mcap(const std::string& path, const McapHandlers& h) {
   }
   std::size_t pos = 8;
   bool footer = false;
+  bool data_end = false;  // the summary after Data End repeats the schemas and channels: not handed over twice
   while (pos < d.size()) {
     if (footer) {
       const std::size_t rest = d.size() - pos;
@@ -105,7 +106,7 @@ McapReadResult read_mcap(const std::string& path, const McapHandlers& h) {
           s.name = in.str();
           s.encoding = in.str();
           s.data = in.str();
-          if (h.schema) h.schema(s);
+          if (h.schema && !data_end) h.schema(s);
           break;
         }
         case 0x04: {  // Channel
@@ -115,7 +116,7 @@ McapReadResult read_mcap(const std::string& path, const McapHandlers& h) {
           c.topic = in.str();
           c.encoding = in.str();
           c.metadata = in.map();
-          if (h.channel) h.channel(c);
+          if (h.channel && !data_end) h.channel(c);
           break;
         }
         case 0x05: {  // Message
@@ -129,6 +130,9 @@ McapReadResult read_mcap(const std::string& path, const McapHandlers& h) {
           if (h.message) h.message(m);
           break;
         }
+        case 0x0F:  // Data End
+          data_end = true;
+          break;
         case 0x06:  // Chunk: not read
           ++r.chunks;
           break;

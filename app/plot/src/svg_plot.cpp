@@ -675,4 +675,10 @@ void write_file(const std::string& path, const std::string& svg) {
   }
 }
 
+const char* truck_colour(std::size_t truck) {
+  static constexpr const char* kColours[] = {"#d62728", "#1f77b4", "#2ca02c", "#ff7f0e",
+                                             "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+  return kColours[truck % std::size(kColours)];
+}
+
 }  // namespace convoy::plot

@@ -51,9 +51,8 @@ nlohmann::ordered_json to_json(const RunResult& r, bool timing) {
 
 namespace {
 
-const char* kColours[] = {"#d62728", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"};
 
-const char* colour(std::size_t truck) { return kColours[truck % std::size(kColours)]; }
+const char* colour(std::size_t truck) { return plot::truck_colour(truck); }
 
 const char* ground_fill(world::Ground g) {
   switch (g) {

@@ -1,8 +1,9 @@
 #pragma once
 // A field log read back into its typed records (convoy-log's input). Decoded with the
-// same definitions convoyd wrote them with (records.hpp); a channel whose schema text is
-// not this build's is not decoded but named in `foreign_schemas`, since reading another
-// definition's bytes with ours would be wrong without a word.
+// same definitions convoyd wrote them with (records.hpp); a channel whose schema's fields
+// (types and names, in order; comments aside) are not this build's is not decoded but
+// named in `foreign_schemas`, since reading another definition's bytes with ours would be
+// wrong without a word.
 #include <cstdint>
 #include <map>
 #include <string>

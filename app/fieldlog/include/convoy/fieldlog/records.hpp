@@ -103,7 +103,7 @@ struct Period {
   template <class V>
   void visit(V& f) {
     f("t", t, "s", "mission clock of this control activation");
-    f("t_real_ns", t_real_ns, "ns", "CLOCK_REALTIME at the activation: aligns the trucks' logs");
+    f("t_real_ns", t_real_ns, "ns", "CLOCK_REALTIME as the activation started: aligns the trucks' logs");
     f("period", period, "-", "control activations since the start");
     f("ego_have", ego_have, "-", "an odometry sample has arrived at all");
     f("odom_t", odom_t, "s", "odometry sample time, mission clock");

@@ -111,6 +111,8 @@ void write_file(const std::string& path, const std::string& svg);
 // value to `significant` digits for a title, trailing zeros dropped, no exponent for
 // ordinary magnitudes: 2.61369 -> "2.61", 6 -> "6", 1234.5 -> "1230". Not finite: "n/a".
 [[nodiscard]] std::string round_for_title(double value, int significant = 3);
+// Truck i's colour (0-based), the same in every picture of convoy-sim and convoy-log.
+[[nodiscard]] const char* truck_colour(std::size_t truck);
 // "t [s]", or "t" without a unit.
 [[nodiscard]] std::string axis_title(const Axis& a);
 // text with & < > ' " as entities and control characters (invalid in XML) dropped.
