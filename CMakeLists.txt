@@ -26,6 +26,10 @@ target_compile_options(convoy_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
   -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough>)
+# No fused multiply-add contraction: the same sources then round alike on the Jetson
+# (aarch64 has FMA and GCC would fuse by default) and on an x86_64 laptop, so that
+# `convoy-log replay` of a truck's log on a laptop can be bit for bit.
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 if(CONVOY_WERROR)
   target_compile_options(convoy_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Werror>)
 endif()

@@ -83,4 +83,5 @@ perception:
 log:
   rotate_mb: 256.0         # [MiB] start a new file (FILE.1.mcap, FILE.2.mcap, ...) once the current one is this large; 0: never, allowed [0, 100000]
   rotate_s: 3600.0         # [s] ...or after this long; 0: never, allowed [0, 86400]
+  dir_max_mb: 8192.0       # [MiB] --log-dir (the systemd unit): at start the oldest convoyd-truck*.mcap there are deleted until the rest is below this, so a full disk never keeps a truck from starting, allowed [1, 10000000]
   sync_s: 1.0              # [s] the log is synced to the disk (fdatasync) at least this often: the most a power cut loses, allowed [0.1, 10]

@@ -87,11 +87,12 @@ struct Channels {
   // The field log's streams, each to the logger task (app/fieldlog/records.hpp). A full
   // ring drops the record and counts it; it never blocks its writer.
   runtime::SpscRing<fieldlog::Period, 1024> log;              // control -> logger: every period
-  runtime::SpscRing<perception::ObstacleGrid, 4> grid_log;    // perception -> logger: every grid published
+  // 16 grids: 1.6 s of a logger held up by the disk (1 MiB).
+  runtime::SpscRing<perception::ObstacleGrid, 16> grid_log;   // perception -> logger: every grid published
   runtime::SpscRing<fieldlog::NeighbourRx, 1024> rx_log;      // DDS receive thread -> logger: every sample offered
   runtime::SpscRing<fieldlog::StationCommand, 64> station_log;  // comms -> logger: every station command taken
   runtime::SpscRing<MissionLog, 4> mission_log;               // comms -> logger: every mission offered
-  runtime::SpscRing<fieldlog::CanFrame, 1024> can_log;        // hal_io (the CAN bus) -> logger: every frame
+  runtime::SpscRing<fieldlog::CanFrame, 4096> can_log;        // hal_io (the CAN bus) -> logger: every frame (~8 s)
   lockfree::TripleBuffer<PlanSnapshot> plan;     // control -> telemetry
   lockfree::TripleBuffer<MaskedCloud> cloud;     // perception -> cloud_out
   lockfree::TripleBuffer<perception::ObstacleGrid> grid;  // perception -> control (the local planner's)
@@ -119,7 +120,7 @@ enum class Lifecycle : std::uint8_t { kStarting, kRunning, kStopping, kStopped, 
 // Per-task timing and allocation counts, each written by its own task.
 struct TaskCounters {
   std::array<runtime::TaskStats, kTaskCount> stats;
-  std::array<std::int64_t, kTaskCount> allocations{};  // after init
+  std::array<std::atomic<std::int64_t>, kTaskCount> allocations{};  // after init, updated every activation
 };
 
 // Algorithm 1 as the control task saw it, for the report. Written by control only.

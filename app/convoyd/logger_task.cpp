@@ -27,6 +27,9 @@ void write_csv(std::FILE* f, const fieldlog::Period& r) {
                static_cast<double>(r.exec_ns) * 1e-3);
 }
 
+// Every message's log time: the wall clock at the mission's start plus the mission clock,
+// one time line for all channels even when NTP steps CLOCK_REALTIME during the run (the
+// records keep the raw wall clock where they read it).
 std::uint64_t real_ns(const Process& p, double t) {
   return static_cast<std::uint64_t>(p.t0_real_ns + static_cast<std::int64_t>(t * 1e9));
 }
@@ -41,30 +44,42 @@ class Logger {
     std::string names;
     for (const auto& t : kSchedule) names += (names.empty() ? "" : ",") + std::string(t.spec.name);
     profile_.tasks = names;
+    for (auto* s : {&mode_change_.from_name, &mode_change_.to_name, &mode_change_.reason_name}) s->reserve(64);
   }
 
+  // Nothing escapes: a logger that cannot go on (out of memory while encoding) stops
+  // logging and says why; the process and the truck go on.
   void period(std::int64_t now) {
-    drain();
-    if (!log_) return;
-    const double t = p_.seconds_since_start(now);
-    if (now - last_profile_ns_ >= 1'000'000'000) {
-      last_profile_ns_ = now;
-      profile(t);
+    try {
+      drain();
+      if (csv_) std::fflush(csv_);  // a killed process keeps every line up to the last period
+      if (!log_) return;
+      const double t = p_.seconds_since_start(now);
+      if (now - last_profile_ns_ >= 1'000'000'000) {
+        last_profile_ns_ = now;
+        profile(t);
+      }
+      counters(t, false);
+      if (!log_->tick(now)) fail(log_->error());
+      publish_status();
+    } catch (const std::exception& e) {
+      broken(e.what());
     }
-    counters(t, false);
-    if (!log_->tick(now)) fail();
-    publish_status();
   }
 
   void finish() {
-    drain();
-    if (csv_) std::fflush(csv_);
-    if (!log_) return;
-    const double t = p_.seconds_since_start(runtime::now_ns());
-    profile(t);
-    counters(t, true);
-    if (!log_->close()) fail();
-    publish_status();
+    try {
+      drain();
+      if (csv_) std::fflush(csv_);
+      if (!log_) return;
+      const double t = p_.seconds_since_start(runtime::now_ns());
+      profile(t);
+      counters(t, true);
+      if (!log_->close()) fail(log_->error());
+      publish_status();
+    } catch (const std::exception& e) {
+      broken(e.what());
+    }
   }
 
  private:
@@ -76,19 +91,19 @@ class Logger {
     fieldlog::CanFrame cf;
     while (p_.ch.can_log.try_pop(cf)) write(cf, real_ns(p_, cf.t));
     fieldlog::StationCommand sc;
-    while (p_.ch.station_log.try_pop(sc)) write(sc, static_cast<std::uint64_t>(sc.t_real_ns));
+    while (p_.ch.station_log.try_pop(sc)) write(sc, real_ns(p_, sc.t));
     fieldlog::NeighbourRx rx;
     while (p_.ch.rx_log.try_pop(rx)) {
       if (rx.verdict == 1 && rx.reason < fieldlog::kLogRejectReasons) ++rejected_[rx.reason];
       if (rx.verdict == 2) ++not_ours_;
-      write(rx, static_cast<std::uint64_t>(rx.t_real_ns));
+      write(rx, real_ns(p_, rx.t));
     }
     fieldlog::Period r;
     while (p_.ch.log.try_pop(r)) {
       if (csv_) write_csv(csv_, r);
-      write(r, static_cast<std::uint64_t>(r.t_real_ns));
+      write(r, real_ns(p_, r.t));
       if (r.mode_changed) {
-        fieldlog::ModeChange mc;
+        fieldlog::ModeChange& mc = mode_change_;
         mc.t = r.t;
         mc.t_real_ns = r.t_real_ns;
         mc.from = r.previous;
@@ -97,7 +112,7 @@ class Logger {
         mc.from_name = stack::to_string(static_cast<stack::RunMode>(r.previous));
         mc.to_name = stack::to_string(static_cast<stack::RunMode>(r.mode));
         mc.reason_name = stack::to_string(static_cast<stack::ModeReason>(r.reason));
-        write(mc, static_cast<std::uint64_t>(r.t_real_ns));
+        write(mc, real_ns(p_, r.t));
       }
     }
   }
@@ -149,14 +164,15 @@ class Logger {
       const runtime::TaskStats& s = p_.tasks.stats[k];
       r.activations[k] = s.activations.load(std::memory_order_relaxed);
       r.missed_deadlines[k] = s.missed_deadlines.load(std::memory_order_relaxed);
-      r.allocations[k] = static_cast<std::uint64_t>(std::max<std::int64_t>(0, p_.tasks.allocations[k]));
+      r.allocations[k] =
+          static_cast<std::uint64_t>(std::max<std::int64_t>(0, p_.tasks.allocations[k].load(std::memory_order_relaxed)));
       r.wake_p99_us[k] = static_cast<double>(s.wakeup.percentile_us(0.99));
       r.wake_max_us[k] = static_cast<double>(s.wakeup.max_ns()) * 1e-3;
       r.exec_p50_us[k] = static_cast<double>(s.exec.percentile_us(0.50));
       r.exec_p99_us[k] = static_cast<double>(s.exec.percentile_us(0.99));
       r.exec_max_us[k] = static_cast<double>(s.exec.max_ns()) * 1e-3;
     }
-    write(r, static_cast<std::uint64_t>(r.t_real_ns));
+    write(r, real_ns(p_, t));
   }
 
   std::uint64_t dropped() const {
@@ -198,17 +214,28 @@ class Logger {
     if (!force && have_last_ && cmp == last_) return;
     c.t = t;
     c.t_real_ns = runtime::realtime_ns();
-    write(c, static_cast<std::uint64_t>(c.t_real_ns));
+    write(c, real_ns(p_, t));
     last_ = c;
     have_last_ = true;
   }
 
-  void fail() {
+  void fail(const std::string& why) {
     LogStatus& s = p_.log;
     if (s.failed.load(std::memory_order_relaxed)) return;
-    std::snprintf(s.error.data(), s.error.size(), "%s", log_->error().c_str());
+    std::snprintf(s.error.data(), s.error.size(), "%s", why.c_str());
     s.failed.store(true, std::memory_order_release);
-    std::fprintf(stderr, "convoyd: field log stopped, the truck drives on: %s\n", log_->error().c_str());
+    std::fprintf(stderr, "convoyd: field log stopped, the truck drives on: %s\n", why.c_str());
+  }
+
+  // The logger itself failed: no more writing (the rings are still drained and dropped).
+  void broken(const char* what) noexcept {
+    try {
+      fail(std::string("the logger failed: ") + what);
+    } catch (...) {
+      p_.log.failed.store(true, std::memory_order_release);
+    }
+    log_ = nullptr;
+    csv_ = nullptr;
   }
 
   void publish_status() {
@@ -226,6 +253,7 @@ class Logger {
   fieldlog::Grid grid_;
   fieldlog::Mission mission_;
   fieldlog::Profile profile_;
+  fieldlog::ModeChange mode_change_;  // its names' storage reserved once
   std::array<std::uint64_t, fieldlog::kLogRejectReasons> rejected_{};
   std::uint64_t not_ours_ = 0;
   fieldlog::Counters last_{};
@@ -252,6 +280,15 @@ void logger_task(Process& p) {
   auto logger = std::make_unique<Logger>(p);  // holds a grid: too large for the thread's stack
   periodic(p, TaskId::kLogger, task(TaskId::kLogger).spec.period_ns,
            [&](std::int64_t release) { logger->period(release); });
+  // The last drain after every other task has left its loop, so that control's last
+  // periods are in the log too (2 s at most: a task hung for good must not hold the exit).
+  const std::int64_t give_up = runtime::now_ns() + 2'000'000'000;
+  while (p.lifecycle() != Lifecycle::kAborted &&
+         p.tasks_finished.load(std::memory_order_acquire) < static_cast<int>(kTaskCount) &&
+         runtime::now_ns() < give_up) {
+    timespec ts{0, 1'000'000};
+    nanosleep(&ts, nullptr);
+  }
   logger->finish();
 }
 

@@ -27,8 +27,11 @@ void periodic(Process& p, TaskId id, std::int64_t period_ns, Body&& body) {
     const std::int64_t start = runtime::now_ns();
     body(release);
     rel.finish(stats, release, start, runtime::now_ns(), spec.budget_ns);
+    // Every activation, so that the log's profile sees them as they happen.
+    p.tasks.allocations[k].store(runtime::alloc::thread_count() - allocs0, std::memory_order_relaxed);
   }
-  p.tasks.allocations[k] = runtime::alloc::thread_count() - allocs0;
+  p.tasks.allocations[k].store(runtime::alloc::thread_count() - allocs0, std::memory_order_relaxed);
+  p.tasks_finished.fetch_add(1, std::memory_order_acq_rel);
 }
 
 }  // namespace convoy::convoyd

@@ -50,6 +50,9 @@ struct Setup {
   sim::Scenario scenario;
   std::unique_ptr<control::Path> mission;
   std::unique_ptr<stack::Truck> truck;       // control's
+  // The backend's CAN bus shows it every frame (null without an MCAP log); declared before
+  // the backend, so it outlives it.
+  std::unique_ptr<CanLogTap> can_tap;
   std::unique_ptr<hal::Backend> backend;      // hal_io's
   std::int64_t control_period_ns = 20'000'000;
   Injection inject;
@@ -58,8 +61,7 @@ struct Setup {
     void operator()(std::FILE* f) const { std::fclose(f); }
   };
   std::unique_ptr<std::FILE, FileCloser> log;  // the logger's CSV (--log FILE.csv); null otherwise
-  std::unique_ptr<fieldlog::FieldLogWriter> field_log;
-  std::unique_ptr<CanLogTap> can_tap;  // the backend's bus shows it every frame; null without an MCAP log  // the logger's MCAP (--log FILE.mcap, --log-dir); null otherwise
+  std::unique_ptr<fieldlog::FieldLogWriter> field_log;  // the logger's MCAP (--log FILE.mcap, --log-dir); null otherwise
   [[nodiscard]] bool logging() const { return log != nullptr || field_log != nullptr; }
   bool status = false;
   std::unique_ptr<comms::DdsLink> link;        // null with --comms off
@@ -89,6 +91,7 @@ struct Process {
   LogStatus log;
   std::atomic<Lifecycle> life{Lifecycle::kStarting};
   std::atomic<int> tasks_ready{0};
+  std::atomic<int> tasks_finished{0};  // tasks whose loop has ended (the logger drains last)
   std::int64_t t0_ns = 0;       // CLOCK_MONOTONIC at mission time 0, set before kRunning
   std::int64_t t0_real_ns = 0;  // CLOCK_REALTIME at the same instant (message sample times)
 

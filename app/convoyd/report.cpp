@@ -37,7 +37,7 @@ std::vector<runtime::TaskReport> task_reports(const Process& p, const RunFacts& 
 std::int64_t rt_allocations(const Process& p) {
   std::int64_t n = 0;
   for (std::size_t k = 0; k < kTaskCount; ++k) {
-    if (kSchedule[k].realtime_path) n += p.tasks.allocations[k];
+    if (kSchedule[k].realtime_path) n += p.tasks.allocations[k].load();
   }
   return n;
 }
@@ -227,7 +227,7 @@ json profile_json(const Process& p, const RunFacts& f, const std::vector<runtime
   j["convoy_size"] = su.cfg.runtime.convoy_size;
   j["t0_real_s"] = static_cast<double>(p.t0_real_ns) * 1e-9;
   json per_task = json::object();
-  for (std::size_t k = 0; k < kTaskCount; ++k) per_task[std::string(kSchedule[k].spec.name)] = p.tasks.allocations[k];
+  for (std::size_t k = 0; k < kTaskCount; ++k) per_task[std::string(kSchedule[k].spec.name)] = p.tasks.allocations[k].load();
   j["allocations_by_task"] = per_task;
   j["rt_allocations_after_init"] = counted ? json(rt_allocations(p)) : json(nullptr);
   if (su.table) comms_json(p, f, j);

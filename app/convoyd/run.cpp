@@ -203,6 +203,7 @@ int run(const Options& o) {
                                                  : su.backend->error().c_str());
     p.life.store(Lifecycle::kAborted, std::memory_order_release);
     threads.join();
+    if (su.can_tap) su.can_tap->process.store(nullptr, std::memory_order_release);
     (void)su.backend->deactivate();
     return refuse ? kExitInternal : kExitStartup;
   }
@@ -219,6 +220,7 @@ int run(const Options& o) {
   f.run_end_ns = runtime::now_ns();
   p.life.store(Lifecycle::kStopped, std::memory_order_release);
   threads.join();
+  if (su.can_tap) su.can_tap->process.store(nullptr, std::memory_order_release);  // frames after this: not logged
   (void)su.backend->deactivate();
   f.allocations = runtime::alloc::process_count() - allocs0;
   close_link(su, f);

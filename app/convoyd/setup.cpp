@@ -1,5 +1,8 @@
 #include "convoyd/setup.hpp"
 
+#include <sys/utsname.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -269,6 +272,37 @@ std::string read_text(const std::string& path) {
   return os.str();
 }
 
+// --log-dir keeps the newest logs: the oldest convoyd-truck*.mcap files there (by
+// modification time) are deleted until the rest take at most max_bytes. Returns how many.
+int prune_log_dir(const std::string& dir, std::uint64_t max_bytes) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  struct Entry {
+    fs::file_time_type mtime;
+    std::uint64_t size;
+    fs::path path;
+  };
+  std::vector<Entry> logs;
+  std::uint64_t total = 0;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("convoyd-truck", 0) != 0 || e.path().extension() != ".mcap" || !e.is_regular_file(ec)) continue;
+    const std::uint64_t size = e.file_size(ec);
+    logs.push_back({e.last_write_time(ec), size, e.path()});
+    total += size;
+  }
+  std::sort(logs.begin(), logs.end(), [](const Entry& a, const Entry& b) { return a.mtime < b.mtime; });
+  int removed = 0;
+  for (const auto& l : logs) {
+    if (total <= max_bytes) break;
+    if (fs::remove(l.path, ec)) {
+      total -= l.size;
+      ++removed;
+    }
+  }
+  return removed;
+}
+
 // --log-dir: convoyd-truck<k>-<UTC start>.mcap, never an earlier run's name.
 std::string log_dir_file(const std::string& dir, int truck) {
   std::error_code ec;
@@ -288,7 +322,25 @@ std::string log_dir_file(const std::string& dir, int truck) {
 void open_log(const Options& o, Setup& su) {
   if (!o.log_file.empty() && !o.log_dir.empty()) throw StartupError{"--log and --log-dir: give one of them"};
   std::string path = o.log_file;
-  if (!o.log_dir.empty()) path = log_dir_file(o.log_dir, su.cfg.runtime.truck_index);
+  if (!o.log_dir.empty()) {
+    try {
+      path = log_dir_file(o.log_dir, su.cfg.runtime.truck_index);
+    } catch (const StartupError& e) {
+      // The log directory is the unit's default, not the operator's request: without it
+      // the truck runs, and says so (an explicit --log FILE that cannot be written is a
+      // start-up error instead).
+      std::fprintf(stderr, "convoyd: %s; running without a field log\n", e.message.c_str());
+      return;
+    }
+    // Reserve room for this run (one rotation's worth) below the directory's limit.
+    const auto limit = static_cast<std::uint64_t>(su.cfg.log.dir_max_mb * 1024.0 * 1024.0);
+    const auto room = static_cast<std::uint64_t>(su.cfg.log.rotate_mb * 1024.0 * 1024.0);
+    const int removed = prune_log_dir(o.log_dir, limit > room ? limit - room : 0);
+    if (removed > 0) {
+      std::fprintf(stderr, "convoyd: --log-dir %s: deleted the %d oldest log(s) to stay below log.dir_max_mb\n",
+                   o.log_dir.c_str(), removed);
+    }
+  }
   if (path.empty()) return;
   if (ends_with(path, ".csv")) {
     su.log.reset(std::fopen(path.c_str(), "w"));
@@ -309,7 +361,11 @@ void open_log(const Options& o, Setup& su) {
   lo.rotate_s = su.cfg.log.rotate_s;
   lo.rotate_bytes = static_cast<std::uint64_t>(su.cfg.log.rotate_mb * 1024.0 * 1024.0);
   lo.sync_s = su.cfg.log.sync_s;
+  utsname host{};
+  (void)uname(&host);
   lo.run = {{"version", CONVOY_VERSION},
+            {"arch", host.machine},
+            {"compiler", __VERSION__},
             {"truck_index", std::to_string(rp.truck_index)},
             {"convoy_size", std::to_string(rp.convoy_size)},
             {"convoy_id", std::to_string(su.convoy_id)},
@@ -325,7 +381,11 @@ void open_log(const Options& o, Setup& su) {
                {"controller.yaml", read_text(su.cfg.controller_file)},
                {"scenario.yaml", read_text(o.scenario_file)}};
   su.field_log = std::make_unique<fieldlog::FieldLogWriter>();
-  if (!su.field_log->open(lo, runtime::now_ns())) throw StartupError{su.field_log->error()};
+  if (!su.field_log->open(lo, runtime::now_ns())) {
+    if (o.log_dir.empty()) throw StartupError{su.field_log->error()};
+    std::fprintf(stderr, "convoyd: %s; running without a field log\n", su.field_log->error().c_str());
+    su.field_log.reset();
+  }
 }
 
 }  // namespace

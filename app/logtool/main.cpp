@@ -34,6 +34,11 @@ std::vector<fieldlog::LogFile> read_all(const std::vector<std::string>& files) {
     logs.push_back(fieldlog::read_log(f));
     const fieldlog::LogFile& l = logs.back();
     if (l.read.truncated) std::fprintf(stderr, "convoy-log: %s: %s; read up to there\n", f.c_str(), l.read.problem.c_str());
+    if (l.read.chunks > 0) {
+      std::fprintf(stderr, "convoy-log: %s: %llu chunks not read (convoyd writes none: a file rewritten by another "
+                   "tool; `mcap recover` or an unchunked copy reads here)\n",
+                   f.c_str(), static_cast<unsigned long long>(l.read.chunks));
+    }
     for (const auto& t : l.foreign_schemas) {
       std::fprintf(stderr, "convoy-log: %s: channel %s was written by a build whose record differs: not read\n",
                    f.c_str(), t.c_str());
@@ -81,6 +86,11 @@ int replay(const std::vector<std::string>& files, bool json, const std::string& 
                   stack::to_string(static_cast<stack::RunMode>(m.recorded_mode)), m.replayed_speed, m.replayed_steer,
                   stack::to_string(static_cast<stack::RunMode>(m.replayed_mode)));
     }
+    if (r.recorded_arch != r.replaying_arch) {
+      std::printf("recorded on %s, replayed on %s: the maths library may round differently there, so a mismatch "
+                  "from the first solve on may be that, not a change of behaviour\n",
+                  r.recorded_arch.c_str(), r.replaying_arch.c_str());
+    }
     if (r.gaps) {
       std::printf("%llu periods missing from the log (dropped), the first after period %llu: exact only before it\n",
                   static_cast<unsigned long long>(r.gaps), static_cast<unsigned long long>(*r.first_gap));
@@ -105,7 +115,7 @@ int info(const std::string& file, bool json) {
 }
 
 int metrics(const std::vector<std::string>& files, bool json) {
-  const logtool::Metrics m = logtool::metrics(read_all(files));
+  const logtool::Metrics m = logtool::metrics(logtool::join_segments(read_all(files)));
   if (json) {
     std::printf("%s\n", logtool::to_json(m).dump(2).c_str());
   } else {
@@ -126,7 +136,7 @@ int export_csv(const std::string& file, const std::string& dir) {
 }
 
 int plot(const std::vector<std::string>& files, const std::string& dir) {
-  for (const auto& f : logtool::plot_logs(read_all(files), dir)) std::printf("%s\n", f.c_str());
+  for (const auto& f : logtool::plot_logs(logtool::join_segments(read_all(files)), dir)) std::printf("%s\n", f.c_str());
   return 0;
 }
 

@@ -79,6 +79,31 @@ world::Box footprint(const Pose& p, const Footprint& fp) {
 
 }  // namespace
 
+std::vector<fieldlog::LogFile> join_segments(std::vector<fieldlog::LogFile> logs) {
+  auto segment = [](const fieldlog::LogFile& f) { return parse_int(fieldlog::run_value(f, "segment", "0")).value_or(0); };
+  std::stable_sort(logs.begin(), logs.end(), [&](const auto& a, const auto& b) { return segment(a) < segment(b); });
+  std::vector<fieldlog::LogFile> out;
+  std::map<std::pair<std::string, std::string>, std::size_t> at;  // (truck, start) -> index in out
+  for (auto& f : logs) {
+    const auto key = std::make_pair(fieldlog::run_value(f, "truck_index"), fieldlog::run_value(f, "started_utc_ns"));
+    const auto it = key.second.empty() ? at.end() : at.find(key);
+    if (it == at.end()) {
+      at[key] = out.size();
+      out.push_back(std::move(f));
+      continue;
+    }
+    fieldlog::LogFile& j = out[it->second];
+    j.path += " + " + f.path;
+    j.read = f.read;  // the last file's ending is the run's
+    auto append = [](auto& to, auto& from) { to.insert(to.end(), from.begin(), from.end()); };
+    append(j.periods, f.periods);
+    append(j.modes, f.modes);
+    append(j.counters, f.counters);
+    append(j.profiles, f.profiles);
+  }
+  return out;
+}
+
 Metrics metrics(const std::vector<fieldlog::LogFile>& logs, bool keep_series) {
   if (logs.size() < 2) {
     throw MetricsRefused("metrics: needs the logs of two trucks at least, one file per truck; got " +

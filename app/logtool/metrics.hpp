@@ -76,6 +76,11 @@ struct Metrics {
 // (a pause, a gap in the log) is not measured rather than interpolated across.
 inline constexpr double kMaxBracketPeriods = 4.0;
 
+// A rotated log's files joined: files of one truck and one start (truck_index and
+// started_utc_ns alike) become one LogFile, their records in segment order (periods,
+// modes, counters, profiles); every other file is kept as it is.
+[[nodiscard]] std::vector<fieldlog::LogFile> join_segments(std::vector<fieldlog::LogFile> logs);
+
 // Throws MetricsRefused (see above), std::runtime_error for a log without what it needs.
 [[nodiscard]] Metrics metrics(const std::vector<fieldlog::LogFile>& logs, bool keep_series = false);
 [[nodiscard]] nlohmann::ordered_json to_json(const Metrics& m);

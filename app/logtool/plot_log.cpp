@@ -76,7 +76,13 @@ std::vector<std::string> plot_logs(const std::vector<fieldlog::LogFile>& logs, c
 
   // With two or more trucks: the gaps, time-aligned as convoy-log metrics aligns them.
   std::optional<Metrics> m;
-  if (trucks.size() >= 2) m = metrics(logs, true);
+  if (trucks.size() >= 2) {
+    try {
+      m = metrics(logs, true);
+    } catch (const MetricsRefused& e) {
+      notes.push_back(std::string("no gaps.svg: ") + e.what());
+    }
+  }
 
   // map.svg: the paths the trucks estimated, over the logged scenario's world.
   {

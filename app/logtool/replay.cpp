@@ -1,5 +1,8 @@
 #include "replay.hpp"
 
+#include <sys/utsname.h>
+
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <memory>
@@ -76,16 +79,43 @@ std::unique_ptr<stack::Mission> rebuild_mission(const fieldlog::Mission& m) {
 
 }  // namespace
 
-ReplayResult replay(const std::vector<fieldlog::LogFile>& segments, const ReplayOptions& o) {
-  if (segments.empty()) throw std::runtime_error("replay: no log file");
-  const fieldlog::LogFile& first = segments.front();
-  if (fieldlog::run_value(first, "segment", "0") != "0") {
-    throw std::runtime_error(first.path + " is segment " + fieldlog::run_value(first, "segment") +
-                             " of a rotated log: replay needs the run from its first file (the truck's state "
-                             "carries over from period to period)");
+ReplayResult replay(const std::vector<fieldlog::LogFile>& files, const ReplayOptions& o) {
+  if (files.empty()) throw std::runtime_error("replay: no log file");
+  // A rotated log's files in their order (the segment numbers, not the command line's),
+  // all of one run, none missing.
+  std::vector<const fieldlog::LogFile*> order;
+  for (const auto& f : files) order.push_back(&f);
+  auto segment_of = [](const fieldlog::LogFile& f) {
+    const std::string s = fieldlog::run_value(f, "segment", "0");
+    try {
+      return std::stoi(s);
+    } catch (const std::exception&) {
+      throw std::runtime_error(f.path + ": run metadata 'segment' is '" + s + "', not a number");
+    }
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](const auto* a, const auto* b) { return segment_of(*a) < segment_of(*b); });
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const fieldlog::LogFile& f = *order[k];
+    if (segment_of(f) != static_cast<int>(k)) {
+      throw std::runtime_error(k == 0 ? f.path + " is segment " + std::to_string(segment_of(f)) +
+                                            " of a rotated log: replay needs the run from its first file (the "
+                                            "truck's state carries over from period to period)"
+                                      : "replay: segment " + std::to_string(k) + " of the run is missing (" +
+                                            f.path + " is segment " + std::to_string(segment_of(f)) + ")");
+    }
+    if (fieldlog::run_value(f, "started_utc_ns") != fieldlog::run_value(*order[0], "started_utc_ns")) {
+      throw std::runtime_error("replay: " + f.path + " is from another run than " + order[0]->path +
+                               " (started_utc_ns differs)");
+    }
   }
+  const fieldlog::LogFile& first = *order.front();
   ReplayResult res;
   res.recorded_version = fieldlog::run_value(first, "version", "unknown");
+  utsname host{};
+  (void)uname(&host);
+  res.recorded_arch = fieldlog::run_value(first, "arch", "unknown");
+  res.replaying_arch = host.machine;
   res.controller_source = o.controller_source;
   res.truck_source = o.truck_source;
   const std::string& controller = o.controller_text.empty() ? config_text(first, "controller.yaml") : o.controller_text;
@@ -108,15 +138,19 @@ ReplayResult replay(const std::vector<fieldlog::LogFile>& segments, const Replay
 
   Grids grids;
   std::map<std::uint32_t, const fieldlog::Mission*> missions;
-  for (const auto& f : segments) {
-    for (const auto& g : f.grids) grids.add(g);
-    for (const auto& m : f.missions) missions[m.seq] = &m;
+  for (const auto* f : order) {
+    for (const auto& g : f->grids) grids.add(g);
+    for (const auto& m : f->missions) missions[m.seq] = &m;
   }
   std::unique_ptr<stack::Mission> mission;
   std::optional<std::uint64_t> last;
-  for (const auto& f : segments) {
-    for (const fieldlog::Period& r : f.periods) {
-      if (last && r.period != *last + 1) {
+  for (const auto* f : order) {
+    for (const fieldlog::Period& r : f->periods) {
+      if (last && r.period <= *last) {
+        throw std::runtime_error(f->path + ": period " + std::to_string(r.period) + " after period " +
+                                 std::to_string(*last) + ": the records are not one run in order");
+      }
+      if (last && r.period > *last + 1) {
         res.gaps += r.period - *last - 1;
         if (!res.first_gap) res.first_gap = *last;
       }
@@ -168,6 +202,8 @@ nlohmann::ordered_json to_json(const ReplayResult& r) {
   j["missing_grids"] = r.missing_grids;
   j["missing_missions"] = r.missing_missions;
   j["recorded_version"] = r.recorded_version;
+  j["recorded_arch"] = r.recorded_arch;
+  j["replaying_arch"] = r.replaying_arch;
   j["controller"] = r.controller_source;
   j["truck_config"] = r.truck_source;
   return j;

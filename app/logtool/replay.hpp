@@ -37,6 +37,7 @@ struct ReplayResult {
   std::uint64_t missing_grids = 0;    // grids a period used that the log does not hold
   std::uint64_t missing_missions = 0;
   std::string recorded_version, controller_source, truck_source;
+  std::string recorded_arch, replaying_arch;  // uname -m there and here: libm may round differently across them
 };
 
 // Throws std::runtime_error naming what is missing (config files, a first segment).

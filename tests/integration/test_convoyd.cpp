@@ -736,8 +736,14 @@ TEST(ConvoydPlanner, TheTruckDrivesRoundTheObstaclesOnItsPathInTheBlockedColumnR
 TEST(ConvoydLog, ASigkilledTruckLeavesItsLogReadableUpToTheLastSecond) {
   const std::string log = tmp("killed.mcap");
   RunOptions kill_at_5s;
-  kill_at_5s.signal_after_s = 5.0;
-  kill_at_5s.sig = SIGKILL;
+  std::int64_t killed_real_ns = 0;
+  kill_at_5s.after_start = [&](pid_t pid) {
+    std::this_thread::sleep_for(std::chrono::seconds(5));
+    timespec now{};
+    clock_gettime(CLOCK_REALTIME, &now);
+    killed_real_ns = now.tv_sec * 1'000'000'000LL + now.tv_nsec;
+    kill(pid, SIGKILL);
+  };
   const Result r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "60", "--log", log}, kill_at_5s);
   ASSERT_EQ(r.exit_code, 128 + SIGKILL) << r.err;
   const convoy::fieldlog::LogFile f = convoy::fieldlog::read_log(log);
@@ -746,6 +752,8 @@ TEST(ConvoydLog, ASigkilledTruckLeavesItsLogReadableUpToTheLastSecond) {
   ASSERT_FALSE(f.periods.empty());
   const double span = f.periods.back().t - f.periods.front().t;
   EXPECT_GE(span, 4.0) << f.periods.size() << " periods; " << f.read.problem;
+  // At most the last second is lost, however long the start took.
+  EXPECT_GE(f.periods.back().t_real_ns, killed_real_ns - 1'000'000'000) << f.read.problem;
   for (std::size_t k = 0; k < f.periods.size(); ++k) ASSERT_EQ(f.periods[k].period, k) << "every period, in order";
   EXPECT_GE(f.grids.size(), 35u);  // 10 Hz LiDAR
   std::size_t can_rx = 0;
@@ -844,3 +852,71 @@ TEST(ConvoydLog, ALogNamedNeitherMcapNorCsvIsRefused) {
   EXPECT_NE(r.err.find("name it FILE.mcap"), std::string::npos) << r.err;
 }
 
+
+// A rotated log replays from all its files, in their order whatever the command line's,
+// and a missing file is named, not replayed around.
+TEST(ConvoydLog, ARotatedLogReplaysAcrossItsFilesAndAMissingOneIsRefused) {
+  const std::string dir = tmp("rotated");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string truck = edited_truck_file("rotating_truck.yaml", "rotate_s: 3600.0", "rotate_s: 2.0");
+  const std::string log = dir + "/r.mcap";
+  const Result r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "7", "--config", truck, "--log", log});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<std::string> files;
+  for (int k = 0; std::filesystem::exists(k == 0 ? log : dir + "/r." + std::to_string(k) + ".mcap"); ++k) {
+    files.push_back(k == 0 ? log : dir + "/r." + std::to_string(k) + ".mcap");
+  }
+  ASSERT_GE(files.size(), 3u) << "7 s in files of 2 s";
+  std::size_t periods = 0;
+  for (const auto& f : files) periods += convoy::fieldlog::read_log(f).periods.size();
+  std::vector<std::string> args{"replay"};
+  args.insert(args.end(), files.rbegin(), files.rend());  // backwards on purpose
+  args.push_back("--json");
+  int code = -1;
+  const nlohmann::json j = run_replay(args, code);
+  EXPECT_EQ(code, 0) << j.dump(2);
+  EXPECT_EQ(j["records"].get<std::size_t>(), periods);
+  EXPECT_EQ(j["mismatches"].get<int>(), 0);
+  EXPECT_EQ(j["gaps"].get<int>(), 0);
+
+  std::string cmd = std::string(CONVOY_LOG_PATH) + " replay '" + files[0] + "' '" + files[2] + "' 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, pipe)) out += buf;
+  EXPECT_EQ(WEXITSTATUS(pclose(pipe)), 2) << out;
+  EXPECT_NE(out.find("segment 1 of the run is missing"), std::string::npos) << out;
+}
+
+// --log-dir, the unit's default: the oldest logs there go before a new one comes, and a
+// directory the truck cannot write to leaves it running without a log, saying so.
+TEST(ConvoydLog, TheLogDirectoryKeepsTheNewestLogsAndNeverKeepsATruckFromStarting) {
+  const std::string dir = tmp("logdir");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  for (int k = 0; k < 3; ++k) {
+    std::ofstream(dir + "/convoyd-truck1-2020010" + std::to_string(k) + "T000000Z.mcap") << std::string(600'000, 'x');
+  }
+  std::ofstream(dir + "/notes.txt") << "not a log";
+  const std::string truck = edited_truck_file("small_dir_truck.yaml", "dir_max_mb: 8192.0", "dir_max_mb: 1.0");
+  Result r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "2", "--config", truck, "--log-dir", dir});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("deleted the 3 oldest log(s)"), std::string::npos) << r.err;
+  int logs = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("convoyd-truck1-2020", 0) == 0) ADD_FAILURE() << name << " should have gone";
+    logs += name.rfind("convoyd-truck1-", 0) == 0;
+  }
+  EXPECT_EQ(logs, 1) << "this run's";
+  EXPECT_TRUE(std::filesystem::exists(dir + "/notes.txt")) << "only our logs are deleted";
+
+  // A full disk at start: the truck starts anyway, without a log.
+  RunOptions full;
+  full.file_size_limit = 8000;  // below the log's start (its config texts), above what stderr takes
+  r = run_convoyd({"--hal", "mock", "--comms", "off", "--profile", "2", "--log-dir", dir}, full);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("running without a field log"), std::string::npos) << r.err;
+}

@@ -80,7 +80,8 @@ void expect_identical_commands(int index, const char* scenario_file) {
   su.scenario = rec.scenario;
   su.control_period_ns = std::llround(rec.cfg.controller.dt * 1e9);
   su.truck = make_truck(rec);
-  convoyd::Process p(su);
+  auto process = std::make_unique<convoyd::Process>(su);  // megabytes of rings: not on the stack
+  convoyd::Process& p = *process;
   p.t0_ns = kT0;
   p.life.store(convoyd::Lifecycle::kRunning);
   convoyd::ControlTask control(p);
@@ -123,7 +124,8 @@ TEST(Hosts, TheComparisonSeesADifferenceInInputs) {
   su.cfg = rec.cfg;
   su.scenario = rec.scenario;
   su.truck = make_truck(rec);
-  convoyd::Process p(su);
+  auto process = std::make_unique<convoyd::Process>(su);  // megabytes of rings: not on the stack
+  convoyd::Process& p = *process;
   p.t0_ns = kT0;
   p.life.store(convoyd::Lifecycle::kRunning);
   convoyd::ControlTask control(p);

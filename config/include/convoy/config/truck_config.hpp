@@ -101,6 +101,7 @@ struct LogParams {
   double rotate_mb = 256.0;  // a new file once the current one is this large [MiB]; 0: never
   double rotate_s = 3600.0;  // ...or after this long [s]; 0: never
   double sync_s = 1.0;       // fdatasync at least this often [s]: what a power cut may lose
+  double dir_max_mb = 8192.0;  // --log-dir: oldest logs deleted at start down to this [MiB]
   bool operator==(const LogParams&) const = default;
 };
 
