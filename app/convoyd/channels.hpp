@@ -168,6 +168,10 @@ struct FaultCounters {
   std::atomic<std::uint64_t> seqlock_misses{0};    // control: no consistent ego copy
   std::atomic<std::uint32_t> missions_received{0}, missions_rejected{0};  // comms
   std::atomic<std::uint32_t> leader_commands_rejected{0}, leader_commands_clamped{0};  // comms
+  // DDS receive thread: the last sample someone else sent as this truck (own_index), our
+  // CLOCK_MONOTONIC (0: never), and how many.
+  std::atomic<std::int64_t> impostor_mono_ns{0};
+  std::atomic<std::uint64_t> impostor_samples{0};
   runtime::LatencyHistogram link_latency;  // DDS receive thread: neighbour publish -> receive
 };
 

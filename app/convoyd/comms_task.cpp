@@ -202,6 +202,10 @@ void on_states(void* ctx, const comms::WireState* states, int n, std::int64_t re
     const comms::WireState& m = states[k];
     comms::Reject why = comms::Reject::kCount;
     const comms::NeighbourTable::Verdict verdict = p.setup.table->offer(m, recv_mono, recv_real, &why);
+    if (verdict == comms::NeighbourTable::Verdict::kRejected && why == comms::Reject::kOwnIndex) {
+      p.faults.impostor_mono_ns.store(recv_mono, std::memory_order_release);
+      p.faults.impostor_samples.fetch_add(1, std::memory_order_relaxed);
+    }
     if (p.setup.field_log) {
       fieldlog::NeighbourRx r;
       r.t = t;

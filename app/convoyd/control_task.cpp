@@ -11,6 +11,9 @@ constexpr double kTrustMaxAgeS = 0.5;  // [s] five revolutions at 10 Hz
 // (stack::grid_without_lead, 0.3 s), or the lead's unmasked returns in an old grid lie
 // behind the cleared area.
 constexpr double kGridMaxAgeS = 0.3;
+// Someone published as this truck within this long: the truck stops (and a reset waits
+// for it to be quiet this long).
+constexpr std::int64_t kImpostorHoldNs = 1'000'000'000;
 }  // namespace
 
 ControlTask::ControlTask(Process& p)
@@ -108,6 +111,8 @@ void ControlTask::activate(std::int64_t release_ns) {
   in.guard_tripped = ch.guard_trip.load(std::memory_order_acquire) != 0;
   in.stop_request = p_.lifecycle() >= Lifecycle::kStopping;
   in.reset_request = reset_pending_ > 0;
+  const std::int64_t impostor = p_.faults.impostor_mono_ns.load(std::memory_order_acquire);
+  in.impostor = impostor != 0 && release_ns - impostor < kImpostorHoldNs;
   if (reset_pending_ > 0) --reset_pending_;
 
   const std::int64_t step0 = runtime::now_ns();

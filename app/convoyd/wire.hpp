@@ -5,9 +5,16 @@
 #include <cstdint>
 
 #include "convoy/comms/neighbour_table.hpp"
+#include "convoy/stack/mode_machine.hpp"
 #include "convoy/stack/neighbour_state.hpp"
 
 namespace convoy::convoyd {
+
+// The table refuses modes and fault bits no truck sends: its limits are the stack's.
+static_assert(comms::kMaxMode == static_cast<std::uint8_t>(stack::RunMode::kPlanner),
+              "a new RunMode: raise comms::kMaxMode");
+// NeighbourState.faults bits (stack/neighbour_state.hpp): 1 HAL fault, 2 stall guard, 4 HAL link lost.
+static_assert(comms::kKnownFaultBits == (1u | 2u | 4u), "a new fault bit: add it to comms::kKnownFaultBits");
 
 // A received state in this truck's mission clock: t_sample = t_now - age, the age from
 // the two trucks' realtime clocks, never negative (a sample is not from the future).

@@ -328,7 +328,7 @@ TEST(ConvoyLogInfo, ReportsModesCountersDeadlinesSolverAndACut) {
                                                  {"bits", "link"}}}));
   EXPECT_EQ(j["rejections"]["total"], 3);
   EXPECT_EQ(j["rejections"]["by_reason"]["stale"], 3);
-  EXPECT_EQ(j["rejections"]["by_reason"].size(), 12u);
+  EXPECT_EQ(j["rejections"]["by_reason"].size(), static_cast<std::size_t>(convoy::fieldlog::kLogRejectReasons)) << "every reason, 0 or not";
   EXPECT_EQ(j["log"]["dropped"], 2);
   EXPECT_EQ(j["log"]["missing_periods"], 2);
   const auto& control = j["deadlines"]["tasks"][1];

@@ -463,7 +463,12 @@ TEST(Launch, TwoTrucksWithOneIndexRejectEachOtherAsOwnIndex) {
     ASSERT_TRUE(f) << path;
     const auto j = nlohmann::json::parse(f);
     EXPECT_GT(j["rejected"]["own_index"].get<int>(), 10) << path;
+    EXPECT_EQ(j["impostor_samples"], j["rejected"]["own_index"]) << path;
     for (const auto& nb : j["neighbours"]) EXPECT_EQ(nb["accepted"], 0) << nb.dump();  // none taken as 1 or 3
+    // ...and someone speaking for this truck stops it: SAFE_STOP, reason impostor.
+    bool stopped = false;
+    for (const auto& c : j["mode_changes"]) stopped = stopped || (c["to"] == "SAFE_STOP" && c["reason"] == "impostor");
+    EXPECT_TRUE(stopped) << j["mode_changes"].dump();
   }
 }
 

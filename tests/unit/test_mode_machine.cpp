@@ -225,6 +225,24 @@ TEST(ModeMachine, APoseJumpLatchesSafeStopUntilAReset) {
   EXPECT_EQ(m.update(in), RunMode::kWaitNeighbours);
 }
 
+// Someone else publishing as this truck stops it, latched; a reset waits until it is gone.
+TEST(ModeMachine, AnImpostorStopsTheTruckUntilItIsGoneAndAReset) {
+  ModeMachine m(ModeParams{});
+  m.update(healthy(0.0));
+  ASSERT_EQ(m.update(healthy(0.1)), RunMode::kConvoy);
+  ModeInputs in = healthy(1.0);
+  in.impostor = true;
+  EXPECT_EQ(m.update(in), RunMode::kSafeStop);
+  EXPECT_EQ(m.reason(), ModeReason::kImpostor);
+  EXPECT_STREQ(to_string(ModeReason::kImpostor), "impostor");
+  in.t = 1.1;
+  in.reset_request = true;
+  EXPECT_EQ(m.update(in), RunMode::kSafeStop) << "not while it still speaks";
+  in.impostor = false;
+  in.t = 1.2;
+  EXPECT_EQ(m.update(in), RunMode::kWaitNeighbours);
+}
+
 }  // namespace
 
 // --- PLANNER: CONVOY with the local planner driving (Algorithm 1) -----------------------

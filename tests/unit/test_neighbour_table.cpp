@@ -129,3 +129,118 @@ TEST(FromWire, MovesTheSampleTimeIntoTheReceiversClock) {
 }
 
 }  // namespace
+
+// --- the attack sequences of the security issue, each a case ----------------------------
+
+namespace {
+
+class Attack : public ::testing::Test {
+ protected:
+  NeighbourTable table{2, 3, 7};
+  Verdict offer(const WireState& m, std::int64_t at, Reject* why = nullptr) { return table.offer(m, at, at, why); }
+  // The real lead for `n` samples from seq 1, as it arrives.
+  void stream(std::uint32_t from, std::uint32_t to) {
+    for (std::uint32_t k = from; k <= to; ++k) ASSERT_EQ(offer(lead_at(k), arrival(lead_at(k))), Verdict::kAccepted) << k;
+  }
+};
+
+TEST_F(Attack, UnknownModesAndFaultBitsAreRefused) {
+  stream(1, 3);
+  WireState m = lead_at(4);
+  m.mode = 255;
+  Reject why{};
+  EXPECT_EQ(offer(m, arrival(m), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kUnknownMode);
+  m = lead_at(4);
+  m.faults = 0xFFFFFFFFu;
+  EXPECT_EQ(offer(m, arrival(m), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kUnknownFaults);
+  m = lead_at(4);
+  m.mode = convoy::comms::kMaxMode;
+  m.faults = convoy::comms::kKnownFaultBits;
+  EXPECT_EQ(offer(m, arrival(m)), Verdict::kAccepted) << "the last mode and every known bit are fine";
+}
+
+TEST_F(Attack, ASequenceJumpOfAMillionIsRefusedAndTheRealStreamGoesOn) {
+  stream(1, 5);
+  WireState forged = lead_at(6);
+  forged.seq = 6 + 1'000'000;
+  Reject why{};
+  EXPECT_EQ(offer(forged, arrival(forged), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kSequenceJump);
+  stream(6, 10);  // not pushed out
+  EXPECT_EQ(table.rejected(Reject::kSequenceJump), 1u);
+}
+
+TEST_F(Attack, ALegitimateJumpAfterALongSilenceIsTaken) {
+  stream(1, 5);
+  WireState later = lead_at(5 + 1500);  // 30 s of samples lost (a cut link), sample times alike
+  later.px = lead_at(5).px + 60.0;      // far away: after 2 s of silence the jump check is off
+  EXPECT_EQ(offer(later, arrival(later)), Verdict::kAccepted);
+}
+
+TEST_F(Attack, AForgedRestartMustPassTheJumpCheck) {
+  stream(1, 10);
+  // A smaller sequence number with a newer time, 8 m ahead: it used to count as a restart
+  // and skip the position check.
+  WireState forged = lead_at(11);
+  forged.seq = 1;
+  forged.px += 8.0;
+  Reject why{};
+  EXPECT_EQ(offer(forged, arrival(forged), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kPositionJump);
+  EXPECT_EQ(table.lead().restarts, 0u);
+  stream(11, 12);
+}
+
+TEST_F(Attack, ARestartIsTakenOnceAndASecondSoonAfterIsRefused) {
+  stream(1, 10);
+  // The lead reboots: sequence from 1 again, its sample times go on, its position too.
+  WireState reboot = lead_at(11);
+  reboot.seq = 1;
+  EXPECT_EQ(offer(reboot, arrival(reboot)), Verdict::kAccepted);
+  EXPECT_EQ(table.lead().restarts, 1u);
+  WireState next = lead_at(12);
+  next.seq = 2;
+  EXPECT_EQ(offer(next, arrival(next)), Verdict::kAccepted);
+  // A second "restart" 40 ms later: refused.
+  WireState again = lead_at(13);
+  again.seq = 1;
+  Reject why{};
+  EXPECT_EQ(offer(again, arrival(again), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kRestartTooSoon);
+  // After restart_min_interval_s another one is believed again.
+  WireState much_later = lead_at(13 + 300);  // 6 s on
+  much_later.seq = 1;
+  EXPECT_EQ(offer(much_later, arrival(much_later)), Verdict::kAccepted);
+  EXPECT_EQ(table.lead().restarts, 2u);
+}
+
+TEST_F(Attack, AFloodGetsNoMoreThanTheRateLimit) {
+  // 10 kHz for 1 s of well-formed samples (each its own sequence number and time).
+  std::uint64_t accepted = 0;
+  for (std::uint32_t k = 1; k <= 10'000; ++k) {
+    WireState m;
+    m.truck = 1;
+    m.convoy_id = 7;
+    m.seq = k;
+    m.sample_time_ns = kT0 + static_cast<std::int64_t>(k) * 100'000;  // 0.1 ms apart
+    m.px = 5.0 * 1e-4 * k;
+    m.speed = 5.0;
+    m.target_speed = 5.0;
+    accepted += offer(m, m.sample_time_ns + 5 * kMs) == Verdict::kAccepted;
+  }
+  // At most 100 a second and a burst of 10; fewer, since a sample let through after the
+  // limit's refusals has run its sequence ahead of its sample time (sequence_jump).
+  EXPECT_LE(accepted, 111u);
+  EXPECT_GE(accepted, 10u);
+  EXPECT_GE(table.rejected(Reject::kRateLimit), 9'800u);
+  EXPECT_GT(table.rejected(Reject::kSequenceJump), 0u);
+}
+
+TEST_F(Attack, ANormalStreamNeverHitsTheRateLimit) {
+  stream(1, 500);  // 10 s at 50 Hz
+  EXPECT_EQ(table.rejected_total(), 0u);
+}
+
+}  // namespace

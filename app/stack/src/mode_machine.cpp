@@ -35,6 +35,7 @@ const char* to_string(ModeReason r) {
     case ModeReason::kReset: return "reset";
     case ModeReason::kLeadUntrusted: return "lead_untrusted";
     case ModeReason::kFollowerUntrusted: return "follower_untrusted";
+    case ModeReason::kImpostor: return "impostor";
     case ModeReason::kPathBlocked: return "path_blocked";
     case ModeReason::kPathFree: return "path_free";
   }
@@ -65,7 +66,8 @@ RunMode ModeMachine::update(const ModeInputs& in) {
 
   if (mode_ == RunMode::kSafeStop) {
     // Latched: leaves only on an explicit reset, and only once the cause is gone.
-    if (in.reset_request && !in.guard_tripped && !in.stop_request && !in.hal_link_lost && in.ego_fresh) {
+    if (in.reset_request && !in.guard_tripped && !in.stop_request && !in.hal_link_lost && !in.impostor &&
+        in.ego_fresh) {
       fallbacks_in_a_row_ = 0;
       go(RunMode::kWaitNeighbours, ModeReason::kReset, in.t);
     }
@@ -86,6 +88,12 @@ RunMode ModeMachine::update(const ModeInputs& in) {
   }
   if (in.pose_jump) {
     go(RunMode::kSafeStop, ModeReason::kPoseJump, in.t);
+    return mode_;
+  }
+  // Someone else publishes as this truck: our neighbours cannot tell which of the two is
+  // us, and may be following the other. Stop, latched, until it is gone and reset.
+  if (in.impostor) {
+    go(RunMode::kSafeStop, ModeReason::kImpostor, in.t);
     return mode_;
   }
   if (mode_ != RunMode::kInit && !in.ego_fresh) {

@@ -57,6 +57,7 @@ TruckOutputs Truck::step(const TruckInputs& in) {
   mi.guard_tripped = in.guard_tripped;
   mi.stop_request = in.stop_request;
   mi.reset_request = in.reset_request;
+  mi.impostor = in.impostor;
   out.previous = machine_.mode();
   out.mode = machine_.update(mi);
   out.reason = machine_.reason();

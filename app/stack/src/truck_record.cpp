@@ -80,6 +80,7 @@ void record_inputs(const TruckInputs& in, fieldlog::Period& r) {
   r.guard_tripped = in.guard_tripped;
   r.stop_request = in.stop_request;
   r.reset_request = in.reset_request;
+  r.impostor = in.impostor;
 }
 
 void record_outputs(const TruckOutputs& out, std::span<const control::State> plan, fieldlog::Period& r) {
@@ -142,6 +143,7 @@ TruckInputs inputs_from(const fieldlog::Period& r) {
   in.guard_tripped = r.guard_tripped;
   in.stop_request = r.stop_request;
   in.reset_request = r.reset_request;
+  in.impostor = r.impostor;
   return in;
 }
 

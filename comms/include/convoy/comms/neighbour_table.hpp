@@ -35,6 +35,12 @@ enum class Reject : std::uint8_t {
   kOutOfOrder,     // older sequence number and older sample
   kStale,          // older than max_age on arrival
   kFuture,         // sample time ahead of our clock by more than max_future
+  // Appended later (the earlier values keep their numbers in logs and reports):
+  kUnknownMode,    // mode beyond the RunModes there are
+  kUnknownFaults,  // fault bits no truck sets
+  kSequenceJump,   // the sequence number ran ahead of what the sample times allow
+  kRestartTooSoon, // a second "restart" (smaller sequence number) within restart_min_interval_s
+  kRateLimit,      // more samples from this truck than max_rate_hz allows
   kCount
 };
 inline constexpr std::size_t kRejectReasons = static_cast<std::size_t>(Reject::kCount);
@@ -47,7 +53,18 @@ struct Plausibility {
   double jump_margin_m = 0.5;   // allowed beyond max_speed * elapsed [m]
   double max_age_s = 1.0;       // [s]
   double max_future_s = 0.2;    // [s] clock offset tolerated between trucks
+  // A truck publishes once per control period (50 Hz): twice that is its most.
+  double max_rate_hz = 100.0;        // [1/s] samples taken from one truck, on average...
+  double rate_burst = 10.0;          // ...with this many at once
+  double seq_rate_hz = 100.0;        // [1/s] the sequence may advance this fast in sample time...
+  std::uint32_t seq_slack = 50;      // ...plus this many
+  double restart_min_interval_s = 5.0;  // [s] a sender restarts (reboots) at most this often
 };
+
+// What a truck may say in NeighbourState.mode and .faults (app/convoyd/wire.hpp checks
+// both against the stack's own definitions).
+inline constexpr std::uint8_t kMaxMode = 6;             // stack::RunMode::kPlanner
+inline constexpr std::uint32_t kKnownFaultBits = 0x7u;  // HAL fault, stall guard, HAL link lost
 
 // One neighbour as last accepted.
 struct NeighbourSlot {
@@ -57,6 +74,10 @@ struct NeighbourSlot {
   std::uint64_t accepted = 0;
   std::uint64_t seq_gaps = 0;     // samples lost on the way (accepted anyway)
   std::uint64_t restarts = 0;     // the sender's sequence restarted (it rebooted)
+  std::int64_t restart_mono_ns = 0;  // when the last restart was taken (0: never)
+  double tokens = 0.0;               // the rate limit's bucket
+  std::int64_t tokens_mono_ns = 0;   // ...last refilled
+  bool bucket_started = false;
 };
 
 class NeighbourTable {

@@ -22,7 +22,7 @@ inline constexpr int kPlanStates = 10;
 // The tasks of convoyd's schedule, in TaskId order (app/convoyd/schedule.hpp checks it).
 inline constexpr int kLogTasks = 8;
 // comms::Reject's reasons (comms/neighbour_table.hpp checks it).
-inline constexpr int kLogRejectReasons = 12;
+inline constexpr int kLogRejectReasons = 17;
 
 // A neighbour as the control task handed it to the truck this period (stack::NeighbourInput).
 struct NeighbourIn {
@@ -78,7 +78,7 @@ struct Period {
   bool mission_taken = false;
   std::uint32_t mission_seq = 0;
   double mission_target_speed = 0;
-  bool guard_tripped = false, stop_request = false, reset_request = false;
+  bool guard_tripped = false, stop_request = false, reset_request = false, impostor = false;
   bool grid_used = false;      // an obstacle grid was handed to the truck...
   std::uint64_t grid_seq = 0;  // ...this one (Grid record)
   // --- outputs
@@ -128,6 +128,7 @@ struct Period {
     f("guard_tripped", guard_tripped, "-", "the stall guard has latched");
     f("stop_request", stop_request, "-", "the process is stopping");
     f("reset_request", reset_request, "-", "the operator asks to leave SAFE_STOP");
+    f("impostor", impostor, "-", "another sender published as this truck (own_index) within the last second");
     f("grid_used", grid_used, "-", "an obstacle grid was handed to the truck (none: absent, invalid or too old)");
     f("grid_seq", grid_seq, "-", "...its scan's sequence number (Grid record)");
     f("cmd_speed", cmd_speed, "m/s", "actuator command: speed setpoint");

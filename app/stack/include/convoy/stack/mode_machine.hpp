@@ -43,6 +43,7 @@ enum class ModeReason : std::uint8_t {
   kFollowerUntrusted, // ...nor the follower
   kPathBlocked,       // the convoy trajectory touches an obstacle: the local planner drives
   kPathFree,          // the convoy trajectory has been free for the hysteresis's checks
+  kImpostor,          // another sender publishes as this truck (own_index): our state is contested
 };
 [[nodiscard]] const char* to_string(ModeReason r);
 
@@ -63,6 +64,7 @@ struct ModeInputs {
   bool guard_tripped = false;
   bool stop_request = false;
   bool reset_request = false;
+  bool impostor = false;         // another sender speaks for this truck (its samples rejected as own_index)
 };
 
 struct ModeParams {

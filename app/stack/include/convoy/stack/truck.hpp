@@ -73,6 +73,7 @@ struct TruckInputs {
   bool guard_tripped = false;  // the stall guard has latched
   bool stop_request = false;   // the process is stopping (SIGINT/SIGTERM)
   bool reset_request = false;  // the operator asks to leave SAFE_STOP
+  bool impostor = false;       // another sender published as this truck (own_index) within the last second
   // Perception's latest obstacle grid (StackInputs::grid); invalid: no obstacle information.
   control::OccupancyView grid{};
 };
