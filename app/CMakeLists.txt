@@ -64,15 +64,15 @@ add_library(convoy_convoyd STATIC convoyd/setup.cpp convoyd/run.cpp convoyd/repo
             convoyd/hal_io_task.cpp convoyd/comms_task.cpp convoyd/guard_task.cpp convoyd/telemetry_task.cpp
             convoyd/perception_task.cpp convoyd/logger_task.cpp)
 target_include_directories(convoy_convoyd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-# The version the field log records: the project's and, in a git checkout, the commit
-# (read at configure time).
-execute_process(COMMAND git describe --always --dirty --tags WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE CONVOY_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT CONVOY_GIT_DESCRIBE)
-  set(CONVOY_GIT_DESCRIBE "no-git")
-endif()
-set_source_files_properties(convoyd/setup.cpp PROPERTIES COMPILE_DEFINITIONS
-                            "CONVOY_VERSION=\"${PROJECT_VERSION} (${CONVOY_GIT_DESCRIBE})\"")
+# The version the field log records: the project's and the source tree's `git describe`,
+# read at every build (a configure-time value went stale between configures).
+set(CONVOY_VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/convoy_version.hpp)
+add_custom_target(convoy_version
+                  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CONVOY_VERSION_HEADER}
+                          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_CURRENT_SOURCE_DIR}/convoyd/version.cmake
+                  BYPRODUCTS ${CONVOY_VERSION_HEADER} COMMENT "convoy version from git describe" VERBATIM)
+add_dependencies(convoy_convoyd convoy_version)
+target_include_directories(convoy_convoyd PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(convoy_convoyd PUBLIC convoy::runtime convoy::comms convoy::stack convoy::sim convoy::config
                       convoy::hal_backends convoy::lidar convoy::perception convoy_alloc_hook PkgConfig::SYSTEMD
                       Threads::Threads PRIVATE convoy_warnings)

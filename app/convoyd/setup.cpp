@@ -19,6 +19,7 @@
 #include "convoy/runtime/realtime.hpp"
 #include "convoy/sim/simulator.hpp"
 #include "convoy/stack/truck_config.hpp"
+#include "convoy_version.hpp"
 #include "convoyd/comms_task.hpp"
 
 namespace convoy::convoyd {
