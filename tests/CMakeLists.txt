@@ -147,6 +147,7 @@ gtest_discover_tests(test_convoy_log PROPERTIES LABELS fieldlog DISCOVERY_TIMEOU
 # One truck, three hosts: the simulator's and convoyd's control task give identical commands.
 convoy_test(test_hosts LABELS hosts SOURCES unit/test_hosts.cpp LIBS convoy_convoyd convoy::sim)
 convoy_test(test_neighbour_table LABELS unit SOURCES unit/test_neighbour_table.cpp LIBS convoy::neighbours convoy_convoyd)
+convoy_test(test_station_check LABELS unit SOURCES unit/test_station_check.cpp LIBS convoy::neighbours)
 
 # The VESC CAN codec and the candump reader (suites Vesc*).
 convoy_test(test_vesc_link LABELS unit SOURCES unit/test_vesc_link.cpp LIBS convoy::vesc_drivers)

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdint>
 
+#include "convoy/comms/station_check.hpp"
 #include "convoy/control/bicycle_model.hpp"
 #include "convoy/fieldlog/records.hpp"
 #include "convoy/hal/lidar.hpp"
@@ -168,6 +169,7 @@ struct FaultCounters {
   std::atomic<std::uint64_t> seqlock_misses{0};    // control: no consistent ego copy
   std::atomic<std::uint32_t> missions_received{0}, missions_rejected{0};  // comms
   std::atomic<std::uint32_t> leader_commands_rejected{0}, leader_commands_clamped{0};  // comms
+  std::array<std::atomic<std::uint64_t>, comms::kCommandRejectReasons> leader_command_rejections{};  // comms, by reason
   // DDS receive thread: the last sample someone else sent as this truck (own_index), our
   // CLOCK_MONOTONIC (0: never), and how many.
   std::atomic<std::int64_t> impostor_mono_ns{0};

@@ -15,7 +15,6 @@ namespace {
 static_assert(fieldlog::kMaxMissionWaypoints == static_cast<int>(control::kMaxWaypoints),
               "the log carries every waypoint a mission may have");
 
-constexpr double kWireSpeedMax = 12.0;  // [m/s] the fastest any truck may be configured for
 
 struct Publisher {
   std::uint32_t seq = 0;
@@ -88,34 +87,37 @@ struct Scene {
 struct StationInbox {
   comms::LeaderCmd cmd;
   std::uint32_t mission_seq = 0;  // the last mission offered
-  std::uint32_t clamped_seq = 0;  // the last command counted as clamped
   control::PathSpec spec_;        // made once: a mission's waypoints go in its fixed storage
 
-  StationInbox() { cmd.waypoints.reserve(512); }
+  explicit StationInbox(Process& p) : check(p.setup.convoy_id, limits(p)) { cmd.waypoints.reserve(512); }
 
+  static comms::CommandLimits limits(const Process& p) {
+    comms::CommandLimits l;
+    l.speed_max = p.setup.cfg.controller.vehicle.speed_max;
+    l.steer_max = p.setup.cfg.controller.vehicle.steer_max;
+    l.max_waypoints = control::kMaxWaypoints;
+    return l;
+  }
+
+  // A command is taken whole, within this truck's limits, or refused whole and counted
+  // by reason: a refused command changes nothing (comms::StationCheck).
   void take(Process& p) {
     if (!p.setup.link->take_leader_command(cmd)) return;
-    const bool valid = cmd.convoy_id == p.setup.convoy_id && std::isfinite(cmd.target_speed) &&
-                       std::isfinite(cmd.steer) && cmd.target_speed >= 0.0 && cmd.target_speed <= kWireSpeedMax &&
-                       (cmd.kind == 0 || cmd.kind == 1);
-    if (!valid) {
+    const auto refused = check.check(cmd.convoy_id, cmd.kind, cmd.target_speed, cmd.steer, cmd.waypoints,
+                                     runtime::now_ns());
+    if (refused) {
       p.faults.leader_commands_rejected.fetch_add(1, std::memory_order_relaxed);
+      p.faults.leader_command_rejections[static_cast<std::size_t>(*refused)].fetch_add(1, std::memory_order_relaxed);
       log_command(p, 2);
       return;
     }
-    // Beyond this truck's limits is clamped to them, not refused (the wire allows the
-    // fastest any truck may be configured for); counted once per command, not per re-send.
-    const auto& veh = p.setup.cfg.controller.vehicle;
-    const bool clamped = cmd.target_speed > veh.speed_max || (cmd.kind == 1 && std::abs(cmd.steer) > veh.steer_max);
-    if (clamped && cmd.seq != clamped_seq) {
-      clamped_seq = cmd.seq;
-      p.faults.leader_commands_clamped.fetch_add(1, std::memory_order_relaxed);
-    }
-    log_command(p, clamped ? 1 : 0);
-    p.ch.leader_cmd.store({static_cast<stack::LeaderCommand::Kind>(cmd.kind), std::min(cmd.target_speed, veh.speed_max),
-                           std::clamp(cmd.steer, -veh.steer_max, veh.steer_max), runtime::now_ns()});
+    log_command(p, 0);
+    p.ch.leader_cmd.store({static_cast<stack::LeaderCommand::Kind>(cmd.kind), cmd.target_speed, cmd.steer,
+                           runtime::now_ns()});
     if (cmd.kind == 0 && !cmd.waypoints.empty() && cmd.seq != mission_seq) offer_mission(p);
   }
+
+  comms::StationCheck check;  // the comms task's
 
   // To the field log: every command taken (re-sends too: the station repeats its
   // newest command, and the log shows that it did).
@@ -177,7 +179,7 @@ struct StationInbox {
 
 void comms_task(Process& p) {
   Publisher pub;
-  StationInbox station;
+  StationInbox station(p);
   Scene scene;
   const bool leader = p.setup.cfg.runtime.truck_index == 1;
   periodic(p, TaskId::kComms, p.setup.control_period_ns, [&](std::int64_t) {

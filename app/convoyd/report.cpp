@@ -153,6 +153,11 @@ void comms_json(const Process& p, const RunFacts& f, json& j) {
   j["missions_received"] = p.faults.missions_received.load();
   j["missions_rejected"] = p.faults.missions_rejected.load();
   j["leader_commands_rejected"] = p.faults.leader_commands_rejected.load();
+  json by_reason = json::object();
+  for (std::size_t r = 0; r < comms::kCommandRejectReasons; ++r) {
+    by_reason[comms::to_string(static_cast<comms::CommandReject>(r))] = p.faults.leader_command_rejections[r].load();
+  }
+  j["leader_command_rejections"] = by_reason;
   j["impostor_samples"] = p.faults.impostor_samples.load();
   j["leader_commands_clamped"] = p.faults.leader_commands_clamped.load();
   j["target_speed_max"] = su.truck->counters().target_speed_max;

@@ -492,7 +492,7 @@ std::pair<std::string, nlohmann::json> station_run() {
   EXPECT_NE(st, nullptr);
   if (!st) return {};
   sleep(3);
-  std::fputs("speed 11.5\n", st);  // beyond truck 1's vehicle.speed_max (10): clamped, not refused
+  std::fputs("speed 11.5\n", st);  // beyond truck 1's vehicle.speed_max (10): refused, the truck keeps 2 m/s
   std::fflush(st);
   sleep(1);
   // Sequence numbers: 1 the initial speed, 2 speed 11.5, 3 speed 3, 4 the mission.
@@ -568,9 +568,13 @@ TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
   EXPECT_EQ(last["trucks"][0]["mission"], 4);  // truck 1 says which mission it drives
   ASSERT_TRUE(report.is_object());
   EXPECT_EQ(report["missions_received"], 1);
-  EXPECT_EQ(report["leader_commands_clamped"], 1);  // one command, however often re-sent
-  EXPECT_DOUBLE_EQ(report["target_speed_max"].get<double>(), 10.0);  // aimed for speed_max, never 11.5
-  EXPECT_EQ(report["leader_commands_rejected"], 0);
+  EXPECT_EQ(report["leader_commands_clamped"], 0);  // none: beyond the limits is refused
+  // The scenario's 6 m/s before the station spoke, then 2 and 3: never 11.5, nor speed_max.
+  EXPECT_DOUBLE_EQ(report["target_speed_max"].get<double>(), 6.0);
+  // The 11.5 m/s command every time the station sent it (twice a second for about 1 s),
+  // and nothing else.
+  EXPECT_GE(report["leader_commands_rejected"].get<int>(), 1);
+  EXPECT_EQ(report["leader_command_rejections"]["speed"], report["leader_commands_rejected"]);
   EXPECT_LT(report["vehicle"]["speed"].get<double>(), 0.5);  // station silent for 3 s: stopped
 }
 
