@@ -569,8 +569,10 @@ TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
   ASSERT_TRUE(report.is_object());
   EXPECT_EQ(report["missions_received"], 1);
   EXPECT_EQ(report["leader_commands_clamped"], 0);  // none: beyond the limits is refused
-  // The scenario's 6 m/s before the station spoke, then 2 and 3: never 11.5, nor speed_max.
-  EXPECT_DOUBLE_EQ(report["target_speed_max"].get<double>(), 6.0);
+  // 2 and 3 m/s (and the scenario's 6 if truck 1 drove before the station's first command
+  // reached it): never 11.5, nor speed_max.
+  EXPECT_GE(report["target_speed_max"].get<double>(), 3.0);
+  EXPECT_LE(report["target_speed_max"].get<double>(), 6.0);
   // The 11.5 m/s command every time the station sent it (twice a second for about 1 s),
   // and nothing else.
   EXPECT_GE(report["leader_commands_rejected"].get<int>(), 1);

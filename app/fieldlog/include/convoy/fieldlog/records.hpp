@@ -243,7 +243,7 @@ struct StationCommand {
   std::uint8_t kind = 0;
   double target_speed = 0, steer = 0;
   std::uint32_t waypoints = 0;
-  std::uint8_t verdict = 0;  // 0 accepted, 1 accepted clamped to our limits, 2 rejected
+  std::uint8_t verdict = 0;  // 0 accepted, 2 refused (1, clamped, was an earlier build's)
 
   template <class V>
   void visit(V& f) {
@@ -255,7 +255,7 @@ struct StationCommand {
     f("target_speed", target_speed, "m/s", "as sent");
     f("steer", steer, "rad", "as sent");
     f("waypoints", waypoints, "-", "waypoints carried (a mission when 2 or more)");
-    f("verdict", verdict, "-", "0 accepted, 1 accepted and clamped to this truck's limits, 2 rejected");
+    f("verdict", verdict, "-", "0 accepted, 2 refused (leader_command_rejections says why); 1 (clamped) is no longer sent");
   }
 };
 
