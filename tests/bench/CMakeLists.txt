@@ -24,4 +24,4 @@ target_link_libraries(bench_planner_cycle PRIVATE convoy::stack convoy::percepti
 
 # The field log: a period's record encoded, a grid encoded, records written to a file.
 add_executable(bench_fieldlog bench_fieldlog.cpp)
-target_link_libraries(bench_fieldlog PRIVATE convoy::fieldlog benchmark::benchmark convoy_warnings)
+target_link_libraries(bench_fieldlog PRIVATE convoy::fieldlog nlohmann_json::nlohmann_json benchmark::benchmark convoy_warnings)

@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <random>
 
+#include <nlohmann/json.hpp>
+
 #include "convoy/fieldlog/field_log.hpp"
 
 namespace {
@@ -51,6 +53,38 @@ void BM_EncodePeriod(benchmark::State& state) {
   state.counters["bytes"] = static_cast<double>(out.size());
 }
 BENCHMARK(BM_EncodePeriod);
+
+// The same record as JSON (the jsonschema + JSON choice MCAP also offers), each field by
+// its name and typed value through the record's own visit(): what CDR was weighed against.
+struct JsonWriter {
+  nlohmann::json j = nlohmann::json::object();
+  std::string prefix;
+  template <class T>
+  void operator()(const char* name, const T& value, const char* /*unit*/, const char* /*doc*/) {
+    j[prefix + name] = value;
+  }
+  template <class Sub>
+  void group(const char* name, Sub& sub) {
+    const std::string keep = prefix;
+    prefix += std::string(name) + "_";
+    sub.visit(*this);
+    prefix = keep;
+  }
+};
+
+void BM_EncodePeriodAsJson(benchmark::State& state) {
+  Period p = period(1);
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    JsonWriter w;
+    p.visit(w);
+    const std::string text = w.j.dump();
+    bytes = text.size();
+    benchmark::DoNotOptimize(text.data());
+  }
+  state.counters["bytes"] = static_cast<double>(bytes);
+}
+BENCHMARK(BM_EncodePeriodAsJson);
 
 void BM_EncodeGrid(benchmark::State& state) {
   std::vector<std::uint8_t> out;
