@@ -23,7 +23,7 @@ target_link_libraries(convoy-demo PRIVATE convoy::control convoy::config CLI11::
 
 # SVG plots (time-series panels, maps in metres) for convoy-sim and convoy-log. Plain C++
 # on purpose: no convoy library, so a tool that reads field logs draws without the simulator.
-add_library(convoy_plot STATIC plot/src/svg_plot.cpp)
+add_library(convoy_plot STATIC plot/src/svg_plot.cpp plot/src/draw.cpp plot/src/numbers.cpp)
 add_library(convoy::plot ALIAS convoy_plot)
 target_include_directories(convoy_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plot/include)
 target_link_libraries(convoy_plot PRIVATE convoy_warnings)

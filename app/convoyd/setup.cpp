@@ -11,10 +11,10 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <numbers>
 #include <thread>
 
+#include "convoy/config/yaml_reader.hpp"
 #include "convoy/hal/factory.hpp"
 #include "convoy/runtime/realtime.hpp"
 #include "convoy/sim/simulator.hpp"
@@ -266,13 +266,6 @@ bool ends_with(const std::string& s, const std::string& tail) {
   return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::ostringstream os;
-  os << f.rdbuf();
-  return os.str();
-}
-
 // --log-dir keeps the newest logs: the oldest convoyd-truck*.mcap files there (by
 // modification time) are deleted until the rest take at most max_bytes. Returns how many.
 int prune_log_dir(const std::string& dir, std::uint64_t max_bytes) {
@@ -378,9 +371,13 @@ void open_log(const Options& o, Setup& su) {
             {"command_line", o.command_line},
             {"started_utc_ns", std::to_string(runtime::realtime_ns())}};
   // The files as they were read: replay rebuilds the truck from exactly these.
-  lo.config = {{"truck.yaml", read_text(su.cfg.source)},
-               {"controller.yaml", read_text(su.cfg.controller_file)},
-               {"scenario.yaml", read_text(o.scenario_file)}};
+  try {
+    lo.config = {{"truck.yaml", config::yaml::read_file(su.cfg.source, "truck config")},
+                 {"controller.yaml", config::yaml::read_file(su.cfg.controller_file, "controller config")},
+                 {"scenario.yaml", config::yaml::read_file(o.scenario_file, "scenario")}};
+  } catch (const config::ConfigError& e) {
+    throw StartupError{e.what()};
+  }
   su.field_log = std::make_unique<fieldlog::FieldLogWriter>();
   if (!su.field_log->open(lo, runtime::now_ns())) {
     if (o.log_dir.empty()) throw StartupError{su.field_log->error()};

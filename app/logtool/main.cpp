@@ -9,13 +9,12 @@
 // Exit status: 0 done (for replay: no mismatch), 1 replay found a mismatch, 2 a file
 // that cannot be read, logs metrics refuses to put together, or a bad command line.
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "convoy/config/yaml_reader.hpp"
 #include "convoy/fieldlog/log_file.hpp"
 #include "convoy/stack/mode_machine.hpp"
 #include "export_csv.hpp"
@@ -51,22 +50,14 @@ std::vector<fieldlog::LogFile> read_all(const std::vector<std::string>& files) {
   return logs;
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error(path + ": cannot read");
-  std::ostringstream os;
-  os << f.rdbuf();
-  return os.str();
-}
-
 int replay(const std::vector<std::string>& files, bool json, const std::string& controller, const std::string& truck) {
   logtool::ReplayOptions o;
   if (!truck.empty()) {
-    o.truck_text = read_text(truck);
+    o.truck_text = config::yaml::read_file(truck, "truck config");
     o.truck_source = truck;
   }
   if (!controller.empty()) {
-    o.controller_text = read_text(controller);
+    o.controller_text = config::yaml::read_file(controller, "controller config");
     o.controller_source = controller;
   }
   const logtool::ReplayResult r = logtool::replay(read_all(files), o);

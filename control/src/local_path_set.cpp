@@ -114,6 +114,8 @@ LocalPathSet::LocalPathSet(const LocalPlannerParams& p) : params_(p) {
   const auto cells = static_cast<std::size_t>(lnx_) * static_cast<std::size_t>(lny_);
 
   // Per path: the sample range each lookup cell sees, then one entry per touched cell.
+  // The vectors below are the constructor's scratch: this runs at init (the header's
+  // "Sizes"), and select() reads only the CSR arrays they fill.
   struct Entry {
     std::uint32_t cell;
     std::uint16_t path, k0, k1;
