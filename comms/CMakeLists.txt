@@ -8,7 +8,7 @@ idlc_generate(TARGET convoy_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/idl/convoy.idl
 # own: only odometry_link.cpp and cloud_link.cpp use them.
 idlc_generate(TARGET convoy_ros2_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/idl/ros2_msgs.idl WARNINGS no-implicit-extensibility)
 
-add_library(convoy_neighbours src/neighbour_table.cpp src/station_check.cpp)
+add_library(convoy_neighbours src/neighbour_table.cpp src/station_check.cpp src/clock_sync.cpp)
 add_library(convoy::neighbours ALIAS convoy_neighbours)
 target_include_directories(convoy_neighbours PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(convoy_neighbours PRIVATE convoy_warnings)

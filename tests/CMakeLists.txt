@@ -148,6 +148,7 @@ gtest_discover_tests(test_convoy_log PROPERTIES LABELS fieldlog DISCOVERY_TIMEOU
 convoy_test(test_hosts LABELS hosts SOURCES unit/test_hosts.cpp LIBS convoy_convoyd convoy::sim)
 convoy_test(test_neighbour_table LABELS unit SOURCES unit/test_neighbour_table.cpp LIBS convoy::neighbours convoy_convoyd)
 convoy_test(test_station_check LABELS unit SOURCES unit/test_station_check.cpp LIBS convoy::neighbours)
+convoy_test(test_clock_sync LABELS unit SOURCES unit/test_clock_sync.cpp LIBS convoy::neighbours)
 
 # The VESC CAN codec and the candump reader (suites Vesc*).
 convoy_test(test_vesc_link LABELS unit SOURCES unit/test_vesc_link.cpp LIBS convoy::vesc_drivers)
