@@ -208,6 +208,34 @@ convoy_test(test_launch_checker LABELS unit SOURCES unit/test_launch_checker.cpp
 target_include_directories(test_launch_checker PRIVATE ${PROJECT_SOURCE_DIR}/app/launch)
 target_compile_definitions(test_launch_checker PRIVATE CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
+# The wall-clock shift for tests (support/clock_shift.c): LD_PRELOAD it into one process
+# with CONVOY_CLOCK_SHIFT=OFFSET_S or OFFSET_S@T_S and that process's CLOCK_REALTIME
+# (clock_gettime, gettimeofday, time, timespec_get) runs OFFSET_S ahead, CLOCK_MONOTONIC
+# untouched, and CLOCK_REALTIME deadlines of pthread_cond_timedwait are on the shifted
+# clock. test_clock_shift runs clock_probe with it (label unit). The library and the
+# probe are built without sanitizers: a sanitizer's runtime must come first in a process,
+# which a preloaded instrumented library would not let it, and the probe is only read.
+add_library(clock_shift MODULE support/clock_shift.c)
+add_executable(clock_probe support/clock_probe.cpp)
+target_link_libraries(clock_probe PRIVATE Threads::Threads convoy_warnings)
+if(CONVOY_SANITIZE)
+  foreach(plain clock_shift clock_probe)
+    target_compile_options(${plain} PRIVATE -fno-sanitize=all)
+    target_link_options(${plain} PRIVATE -fno-sanitize=all)
+  endforeach()
+  # link_libraries() of the top CMakeLists.txt gives every target TSan's suppressions,
+  # an instrumented object: not these two.
+  set_property(TARGET clock_shift PROPERTY LINK_LIBRARIES "")
+  set_property(TARGET clock_probe PROPERTY LINK_LIBRARIES Threads::Threads convoy_warnings)
+endif()
+target_link_libraries(clock_shift PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+target_compile_options(clock_shift PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion $<$<BOOL:${CONVOY_WERROR}>:-Werror>)
+convoy_test(test_clock_shift LABELS unit SOURCES unit/test_clock_shift.cpp)
+target_include_directories(test_clock_shift PRIVATE support)
+target_compile_definitions(test_clock_shift PRIVATE CLOCK_SHIFT_LIBRARY="$<TARGET_FILE:clock_shift>"
+                           CLOCK_PROBE_PATH="$<TARGET_FILE:clock_probe>")
+add_dependencies(test_clock_shift clock_shift clock_probe)
+
 # The multi-process convoy (Cyclone DDS between real processes). Label launch.
 add_executable(test_launch integration/test_launch.cpp)
 target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy::fieldlog convoy_warnings)
