@@ -236,6 +236,13 @@ target_compile_definitions(test_clock_shift PRIVATE CLOCK_SHIFT_LIBRARY="$<TARGE
                            CLOCK_PROBE_PATH="$<TARGET_FILE:clock_probe>")
 add_dependencies(test_clock_shift clock_shift clock_probe)
 
+# convoy-launch's command line (app/launch/options.cpp, built here from its source):
+# --truck-env and the faults, the values refused and their messages.
+convoy_test(test_launch_options LABELS "unit" SOURCES unit/test_launch_options.cpp ${PROJECT_SOURCE_DIR}/app/launch/options.cpp
+            LIBS CLI11::CLI11 convoy::runtime)
+target_include_directories(test_launch_options PRIVATE ${PROJECT_SOURCE_DIR}/app/launch)
+target_compile_definitions(test_launch_options PRIVATE CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+
 # The multi-process convoy (Cyclone DDS between real processes). Label launch.
 add_executable(test_launch integration/test_launch.cpp)
 target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy::fieldlog convoy_warnings)

@@ -1,7 +1,7 @@
 // convoy-launch: a real multi-process convoy on one machine.
 //
 //   convoy-launch --trucks L --scenario FILE --duration SECONDS [--netns]
-//                 [--kill I@T]... [--cut I@T1-T2]... [--json]
+//                 [--kill I@T]... [--cut I@T1-T2]... [--truck-env I:NAME=VALUE]... [--json]
 //
 // Starts L `convoyd --hal mock` processes (one per truck, each simulating its own
 // vehicle), sends truck 1 the leader command (the scenario's target speed), and checks

@@ -29,6 +29,13 @@ struct FaultEvent {
   return k == FaultEvent::kKill ? "kill" : k == FaultEvent::kCut ? "cut" : "pause";
 }
 
+// One variable added to one truck's environment (--truck-env I:NAME=VALUE), over what
+// the launcher's own environment holds.
+struct TruckEnv {
+  int truck = 0;
+  std::string name, value;
+};
+
 struct Options {
   int trucks = 3;
   std::string scenario_file;
@@ -39,6 +46,7 @@ struct Options {
   std::vector<FaultEvent> faults;  // the kills, the cuts, then the pauses, each in the order given
   std::string out_dir;             // empty: a temporary directory
   std::string convoyd;
+  std::vector<TruckEnv> truck_env;  // in the order given
 };
 
 // Set when there is nothing to run: --help (kExitOk), or a usage error already
@@ -53,5 +61,10 @@ struct CommandLine {
 // "I@T" for a kill, "I@T1-T2" with T1 < T2 for a cut or a pause; the truck index is not
 // checked.
 [[nodiscard]] std::optional<FaultEvent> parse_fault(const std::string& text, FaultEvent::Kind kind);
+
+// "I:NAME=VALUE" with 1 <= I <= `trucks` and NAME a variable name ([A-Za-z_][A-Za-z0-9_]*);
+// VALUE is the rest, '=' and ':' included, and may be empty. Otherwise nullopt and
+// `why` says what is wrong.
+[[nodiscard]] std::optional<TruckEnv> parse_truck_env(const std::string& text, int trucks, std::string& why);
 
 }  // namespace convoy::launch

@@ -205,7 +205,8 @@ TruckCommand LaunchSession::truck_command() const {
           .out_dir = options_.out_dir,
           .convoy_size = options_.trucks,
           .domain = ids_.domain,
-          .convoy_id = ids_.convoy_id};
+          .convoy_id = ids_.convoy_id,
+          .env = options_.truck_env};
 }
 
 comms::LinkConfig LaunchSession::launcher_link() const {

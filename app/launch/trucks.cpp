@@ -30,8 +30,33 @@ std::vector<std::string> convoyd_argv(const TruckCommand& c, const TruckProcess&
           "--log", log};
 }
 
-void log_command(std::FILE* log, int truck, const std::vector<std::string>& argv) {
+// The launcher's environment with truck `truck`'s --truck-env variables set: a variable
+// of the same name is replaced. Made before fork: the child only execs.
+std::vector<std::string> truck_environment(const std::vector<TruckEnv>& env, int truck) {
+  std::vector<std::string> out;
+  const auto ours = [&](const std::string& entry) {
+    for (const auto& e : env) {
+      if (e.truck == truck && entry.size() > e.name.size() && entry.compare(0, e.name.size(), e.name) == 0 &&
+          entry[e.name.size()] == '=') {
+        return true;
+      }
+    }
+    return false;
+  };
+  for (char** p = environ; *p != nullptr; ++p) {
+    if (!ours(*p)) out.emplace_back(*p);
+  }
+  for (const auto& e : env) {
+    if (e.truck == truck) out.push_back(e.name + "=" + e.value);
+  }
+  return out;
+}
+
+void log_command(std::FILE* log, int truck, const std::vector<TruckEnv>& env, const std::vector<std::string>& argv) {
   std::fprintf(log, "+ truck %d:", truck);
+  for (const auto& e : env) {
+    if (e.truck == truck) std::fprintf(log, " %s=%s", e.name.c_str(), e.value.c_str());
+  }
   for (const auto& s : argv) std::fprintf(log, " %s", s.c_str());
   std::fprintf(log, "\n");
   std::fflush(log);  // before fork: the child must not inherit unwritten lines
@@ -43,7 +68,12 @@ void log_command(std::FILE* log, int truck, const std::vector<std::string>& argv
 // would keep a SIGTERM pending for ever. `ip netns exec` execs convoyd in the same
 // process without setuid or file capabilities, so the setting survives both execs. A
 // launcher that died before prctl ran is caught by comparing getppid() with its pid.
-pid_t spawn(std::vector<std::string> argv, const std::string& out, const std::string& err) {
+pid_t spawn(std::vector<std::string> argv, std::vector<std::string> env, const std::string& out, const std::string& err) {
+  std::vector<char*> args, envp;
+  for (auto& s : argv) args.push_back(s.data());
+  args.push_back(nullptr);
+  for (auto& s : env) envp.push_back(s.data());
+  envp.push_back(nullptr);
   const pid_t launcher = getpid();
   const pid_t pid = fork();
   if (pid == 0) {
@@ -52,10 +82,7 @@ pid_t spawn(std::vector<std::string> argv, const std::string& out, const std::st
     const int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fo, 1);
     dup2(fe, 2);
-    std::vector<char*> args;
-    for (auto& s : argv) args.push_back(s.data());
-    args.push_back(nullptr);
-    execvp(args[0], args.data());
+    execvpe(args[0], args.data(), envp.data());
     _exit(127);
   }
   return pid;
@@ -78,8 +105,8 @@ void Trucks::start_all(const TruckCommand& command, const Netns* nets, std::FILE
     // The field log (MCAP): convoy-log info, metrics and export read it.
     const auto convoyd = convoyd_argv(command, t, stem + ".mcap");
     argv.insert(argv.end(), convoyd.begin(), convoyd.end());
-    log_command(log, t.index, argv);
-    t.pid = spawn(std::move(argv), t.out, t.err);
+    log_command(log, t.index, command.env, argv);
+    t.pid = spawn(std::move(argv), truck_environment(command.env, t.index), t.out, t.err);
     std::fprintf(log, "  truck %d pid %d\n", t.index, static_cast<int>(t.pid));
     std::fflush(log);
   }

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "options.hpp"
+
 namespace convoy::launch {
 
 class Netns;
@@ -26,6 +28,7 @@ struct TruckCommand {
   std::string convoyd, config_file, scenario_file, dds_config, out_dir;
   int convoy_size = 0;
   std::uint32_t domain = 0, convoy_id = 0;
+  std::vector<TruckEnv> env;  // --truck-env: added to (or replacing in) the launcher's environment
 };
 
 class Trucks {
