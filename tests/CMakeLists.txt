@@ -248,8 +248,8 @@ add_executable(test_launch integration/test_launch.cpp)
 target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy::fieldlog convoy_warnings)
 target_compile_definitions(test_launch PRIVATE CONVOY_LAUNCH_PATH="$<TARGET_FILE:convoy-launch>"
                            CONVOY_STATION_PATH="$<TARGET_FILE:convoy-station>" CONVOYD_PATH="$<TARGET_FILE:convoyd>"
-                           CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-add_dependencies(test_launch convoy-launch convoy-station convoyd)
+                           CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config" CLOCK_SHIFT_LIBRARY="$<TARGET_FILE:clock_shift>")
+add_dependencies(test_launch convoy-launch convoy-station convoyd clock_shift)
 # Under a sanitizer a truck's control period costs several times more (ASan at -O0: an
 # iLQR step of N = 40 took 10.9 ms of the 20 ms period, so three trucks wanted 1.6 of
 # this machine's 2 CPUs and the stall guard rightly latched SAFE_STOP). The launch tests

@@ -472,6 +472,40 @@ TEST(Launch, TwoTrucksWithOneIndexRejectEachOtherAsOwnIndex) {
   }
 }
 
+// --truck-env reaches one truck only: truck 2 with the clock shift library preloaded
+// and a malformed CONVOY_CLOCK_SHIFT refuses to start (exit code 2, saying why), and the
+// launcher names it and fails. Truck 1 starts as usual. A few seconds.
+TEST(Launch, TruckEnvReachesOneTruckAMalformedClockShiftStopsItsStart) {
+  const std::string dir = "/tmp/convoy_launch_test_" + std::to_string(getpid()) + "_truck_env";
+  std::filesystem::remove_all(dir);
+  std::string args = " --trucks 2 --duration 3 --config " + kTruckConfig + " --out " + dir +
+                     " --truck-env 2:LD_PRELOAD=" + std::string(CLOCK_SHIFT_LIBRARY) +
+                     " --truck-env 2:CONVOY_CLOCK_SHIFT=bogus";
+#ifdef CONVOY_SANITIZER_BUILD
+  // ASan wants its runtime first in the process; the preloaded library comes before it.
+  args += " --truck-env 2:ASAN_OPTIONS=verify_asan_link_order=0";
+#endif
+  const auto t0 = std::chrono::steady_clock::now();
+  std::FILE* p = popen((std::string(CONVOY_LAUNCH_PATH) + args + " 2>&1").c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = pclose(p);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(15));
+  EXPECT_EQ(WEXITSTATUS(status), 1) << out;
+  EXPECT_NE(out.find("convoy-launch: truck 2 exited early; see " + dir + "/truck2.err"), std::string::npos) << out;
+  EXPECT_NE(slurp(dir + "/truck2.err").find("clock_shift: CONVOY_CLOCK_SHIFT='bogus': "), std::string::npos)
+      << slurp(dir + "/truck2.err");
+  EXPECT_EQ(slurp(dir + "/truck1.err").find("clock_shift"), std::string::npos) << slurp(dir + "/truck1.err");
+  const std::string log = slurp(dir + "/launch.log");
+  EXPECT_NE(log.find("+ truck 2: LD_PRELOAD=" + std::string(CLOCK_SHIFT_LIBRARY) + " CONVOY_CLOCK_SHIFT=bogus "),
+            std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("+ truck 1: LD_PRELOAD"), std::string::npos) << log;
+  std::filesystem::remove_all(dir);
+}
+
 // One truck and the station for 11 s: what the station printed and the truck's report.
 std::pair<std::string, nlohmann::json> station_run() {
   const std::string dir = std::string(CONVOY_CONFIG_DIR);
