@@ -86,6 +86,9 @@ add_executable(convoy-launch launch/main.cpp launch/options.cpp launch/session.c
 target_link_libraries(convoy-launch PRIVATE convoy::comms convoy::runtime convoy::sim convoy::config convoy::world CLI11::CLI11
                       convoy_warnings)
 add_dependencies(convoy-launch convoyd)
+# The keys tool it runs for each run's throw-away DDS Security material (CONVOY_KEYS
+# overrides; installed, convoy-keys on the PATH).
+target_compile_definitions(convoy-launch PRIVATE CONVOY_KEYS_PATH="${PROJECT_SOURCE_DIR}/toolchain/convoy-keys")
 install(TARGETS convoy-launch RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # convoy-station: the base station (leader commands, live states).

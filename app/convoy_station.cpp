@@ -271,6 +271,13 @@ int main(int argc, char** argv) {
                  "exit after this many seconds (0: at quit or end of input; with a duration, input ending does not stop it)")
       ->check(runtime::finite_in(0.0, 86400.0, "s"));
   app.add_flag("--json", json, "at exit, print the last state of every truck as JSON");
+  std::string security_dir = "/etc/convoy/dds/station";
+  bool no_security = false;
+  auto* sec = app.add_option("--security", security_dir,
+                             "DDS Security: the station's directory from convoy-keys (only the station's identity may "
+                             "command truck 1)")
+                  ->capture_default_str();
+  app.add_flag("--no-security", no_security, "DDS without authentication, access control or encryption")->excludes(sec);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -287,6 +294,13 @@ int main(int argc, char** argv) {
     lc.config_uri = "file://" + dds_config;
   }
   lc.convoy_id = convoy_id;
+  if (!no_security) {
+    if (const std::string why = comms::security_dir_problem(security_dir); !why.empty()) {
+      std::fprintf(stderr, "convoy-station: %s\n", why.c_str());
+      return 2;
+    }
+    lc.security_dir = security_dir;
+  }
   lc.self = 0;
   lc.write_state = false;
   lc.read_state = true;

@@ -23,3 +23,15 @@ add_library(convoy::comms ALIAS convoy_comms)
 target_include_directories(convoy_comms PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(convoy_comms PUBLIC convoy::neighbours convoy::odometry_check convoy::hal
                       PRIVATE convoy_idl convoy_ros2_idl CycloneDDS::ddsc convoy_warnings)
+
+# DDS Security's built-in plugins (authentication, access control, cryptography): Debian
+# ships them in libddsc's package, beside the library rather than on the loader's path, so
+# the participant names them by full path.
+find_file(CONVOY_DDS_SECURITY_AUTH libdds_security_auth.so
+          PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/libddsc0debian ${CMAKE_SYSROOT}/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/libddsc0debian
+          NO_DEFAULT_PATH NO_CMAKE_FIND_ROOT_PATH)
+if(NOT CONVOY_DDS_SECURITY_AUTH)
+  message(FATAL_ERROR "Cyclone DDS's security plugins (libdds_security_auth.so) not found: install libddsc0debian")
+endif()
+get_filename_component(CONVOY_DDS_SECURITY_LIB_DIR ${CONVOY_DDS_SECURITY_AUTH} DIRECTORY)
+target_compile_definitions(convoy_comms PRIVATE CONVOY_DDS_SECURITY_LIB_DIR="${CONVOY_DDS_SECURITY_LIB_DIR}")

@@ -19,6 +19,10 @@ runtime:
   stop_decel: 3.0          # [m/s^2] deceleration of a controlled stop, allowed [0.5, 10]
   shutdown_stop_s: 0.2     # [s] on SIGINT/SIGTERM the stop command is repeated this long, allowed [0, 5]
   dds_receive_priority: 55 # [-] SCHED_FIFO priority of the DDS receive thread, below control's 80; 0 leaves it SCHED_OTHER, as does a process without CAP_SYS_NICE (with a warning), allowed [0, 79]
+  # Neighbour clocks: each truck estimates its neighbours' clocks against its own by two-way time stamps over DDS (as NTP does), and ages their samples from that, never from two wall clocks.
+  clock_max_rtt_s: 0.05    # [s] a clock exchange with a longer round trip is not used, allowed [0.001, 1]
+  clock_max_error_s: 0.01  # [s] a neighbour whose clock offset is known less well than this is not heard (0.08 m at 8 m/s), allowed [0.0001, 0.1]
+  clock_jump_s: 0.02       # [s] an exchange this far from the estimate suspends it; three in a row start it again (the neighbour rebooted), allowed [0.001, 1]
 
 # The VESC motor controller, the drive train and the steering servo. Measure them on your
 # truck: these are a Traxxas Slash 4x4 with a 4-pole motor and the stock 15/54 gearing.

@@ -4,6 +4,7 @@
 // allocates per sample, and a new mission's path is built here.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "convoyd/comms_task.hpp"
 #include "convoyd/wire.hpp"
@@ -38,7 +39,7 @@ struct Publisher {
     comms::TruthState ts;
     ts.truck = static_cast<std::uint8_t>(p.setup.cfg.runtime.truck_index);
     ts.convoy_id = p.setup.convoy_id;
-    ts.sample_time_ns = p.t0_real_ns + static_cast<std::int64_t>(tr.t * 1e9);
+    ts.sample_time_ns = p.t0_ns + static_cast<std::int64_t>(tr.t * 1e9);  // the host's monotonic clock
     ts.px = tr.px;
     ts.py = tr.py;
     ts.yaw = tr.yaw;
@@ -76,7 +77,7 @@ struct Scene {
         const auto i = static_cast<std::size_t>(slot);
         trucks.index[i] = s.truck;
         trucks.truth[i] = {s.px, s.py, s.yaw, s.speed, s.steer};
-        trucks.t[i] = static_cast<double>(s.sample_time_ns - p.t0_real_ns) * 1e-9;
+        trucks.t[i] = static_cast<double>(s.sample_time_ns - p.t0_ns) * 1e-9;
         changed = true;
       }
     }
@@ -182,8 +183,18 @@ void comms_task(Process& p) {
   StationInbox station(p);
   Scene scene;
   const bool leader = p.setup.cfg.runtime.truck_index == 1;
-  periodic(p, TaskId::kComms, p.setup.control_period_ns, [&](std::int64_t) {
+  // Clock requests to the neighbours ten times a second (the filter looks at the last
+  // eight), and every period while a neighbour's clock is not known: three exchanges and
+  // it is, and until then its samples are not taken.
+  const std::int64_t clock_every = std::max<std::int64_t>(1, 100'000'000 / p.setup.control_period_ns);
+  const int self = p.setup.cfg.runtime.truck_index, size = p.setup.cfg.runtime.convoy_size;
+  std::int64_t activation = 0;
+  periodic(p, TaskId::kComms, p.setup.control_period_ns, [&](std::int64_t now) {
     if (!p.setup.link) return;
+    const bool known = (self <= 1 || p.setup.link->clock(self - 1, now).usable()) &&
+                       (self >= size || p.setup.link->clock(self + 1, now).usable());
+    if (!known || activation % clock_every == 0) p.setup.link->request_clocks();
+    ++activation;
     pub.state(p);
     Publisher::truth(p);
     if (p.setup.simulated_hal) scene.take(p);
@@ -203,7 +214,12 @@ void on_states(void* ctx, const comms::WireState* states, int n, std::int64_t re
   for (int k = 0; k < n; ++k) {
     const comms::WireState& m = states[k];
     comms::Reject why = comms::Reject::kCount;
-    const comms::NeighbourTable::Verdict verdict = p.setup.table->offer(m, recv_mono, recv_real, &why);
+    // The sample's age on the sender's own clock, from the clock exchange: two trucks'
+    // wall clocks are never compared. An unknown clock: the table does not take it.
+    const comms::ClockView clock = p.setup.link->clock(m.truck, recv_mono);
+    const std::int64_t now_sender = recv_mono + clock.offset_ns;
+    const comms::NeighbourTable::Verdict verdict =
+        p.setup.table->offer(m, recv_mono, now_sender, &why, clock.usable());
     if (verdict == comms::NeighbourTable::Verdict::kRejected && why == comms::Reject::kOwnIndex) {
       p.faults.impostor_mono_ns.store(recv_mono, std::memory_order_release);
       p.faults.impostor_samples.fetch_add(1, std::memory_order_relaxed);
@@ -217,8 +233,9 @@ void on_states(void* ctx, const comms::WireState* states, int n, std::int64_t re
       r.seq = m.seq;
       r.verdict = static_cast<std::uint8_t>(verdict);
       r.reason = verdict == comms::NeighbourTable::Verdict::kRejected ? static_cast<std::uint8_t>(why) : 255;
-      r.sample_age_s = static_cast<double>(recv_real - m.sample_time_ns) * 1e-9;
-      r.latency_s = static_cast<double>(recv_real - m.publish_time_ns) * 1e-9;
+      const double unknown = std::numeric_limits<double>::quiet_NaN();
+      r.sample_age_s = clock.usable() ? static_cast<double>(now_sender - m.sample_time_ns) * 1e-9 : unknown;
+      r.latency_s = clock.usable() ? static_cast<double>(now_sender - m.publish_time_ns) * 1e-9 : unknown;
       r.px = m.px;
       r.py = m.py;
       r.yaw = m.yaw;
@@ -233,8 +250,8 @@ void on_states(void* ctx, const comms::WireState* states, int n, std::int64_t re
       (void)p.ch.rx_log.try_push(r);
     }
     if (verdict != comms::NeighbourTable::Verdict::kAccepted) continue;
-    p.faults.link_latency.record(recv_real - m.publish_time_ns);
-    const stack::HeardState heard{from_wire(m, t, recv_real), recv_mono - p.t0_ns};
+    p.faults.link_latency.record(now_sender - m.publish_time_ns);
+    const stack::HeardState heard{from_wire(m, t, now_sender), recv_mono - p.t0_ns};
     (m.truck + 1 == self ? p.ch.lead : p.ch.follow).store(heard);
   }
 }

@@ -55,6 +55,13 @@ int main(int argc, char** argv) {
   app.add_option("--domain", o.domain, "DDS domain id")->capture_default_str();
   app.add_option("--dds-config", o.dds_config, "Cyclone DDS XML (config/dds/loopback.xml, config/dds/mesh.xml)");
   app.add_option("--comms", o.comms, "neighbour link: dds or off")->capture_default_str();
+  auto* sec = app.add_option("--security", o.security_dir,
+                             "DDS Security: this truck's directory from convoy-keys (key, certificate, CAs, signed "
+                             "governance and permissions); default /etc/convoy/dds/truck-<index>");
+  app.add_flag("--no-security", o.no_security,
+               "DDS without authentication, access control or encryption (anyone on the network can speak for "
+               "any truck: for comparison and benches only)")
+      ->excludes(sec);
   app.add_option("--inject-bus-off", o.inject_bus_off,
                  "fault injection (mock HAL): T:MS takes the simulated CAN bus off T s after start for MS ms");
   app.add_option("--can-capture", o.can_capture, "mock HAL: write the simulated CAN bus to FILE as candump -l")

@@ -66,6 +66,7 @@ struct Setup {
   bool status = false;
   std::unique_ptr<comms::DdsLink> link;        // null with --comms off
   std::string dds_config_uri;                  // the link's Cyclone configuration, with the receive thread's scheduling
+  std::string dds_security_dir;                // the DDS Security identity; empty: --no-security
   std::string dds_user_config_uri;             // the user's alone (--dds-config or CYCLONEDDS_URI): the cloud writer's
   std::string dds_receive_sched;                // what Cyclone's receive thread runs at
   std::unique_ptr<comms::NeighbourTable> table;  // the DDS receive thread's

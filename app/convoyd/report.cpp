@@ -119,6 +119,22 @@ json mode_changes(const Process& p) {
   return changes;
 }
 
+// A neighbour's clock as this truck estimates it. offset_s: its wire clock (its wall
+// clock at its start plus its monotonic time since) minus ours, which is what the two wall
+// clocks differed by when the trucks started; wall_offset_s: what they differ by now.
+json clock_json(const comms::ClockReport& c, std::int64_t our_wire_offset_ns) {
+  const bool known = c.view.state != comms::ClockState::kUnknown || c.exchanges > 0;
+  return {{"state", comms::to_string(c.view.state)},
+          {"offset_s", known ? json(static_cast<double>(c.view.offset_ns - our_wire_offset_ns) * 1e-9) : json(nullptr)},
+          {"error_s", static_cast<double>(c.view.error_ns) * 1e-9},
+          {"rtt_s", static_cast<double>(c.view.rtt_ns) * 1e-9},
+          {"wall_offset_s", c.wall_offset_known ? json(static_cast<double>(c.wall_offset_ns) * 1e-9) : json(nullptr)},
+          {"exchanges", c.exchanges},
+          {"slow", c.slow},
+          {"outliers", c.outliers},
+          {"resets", c.resets}};
+}
+
 // The neighbour link's figures (DDS runs only).
 void comms_json(const Process& p, const RunFacts& f, json& j) {
   const Setup& su = p.setup;
@@ -138,9 +154,13 @@ void comms_json(const Process& p, const RunFacts& f, json& j) {
                   {"seq_gaps", slot.seq_gaps},
                   {"restarts", slot.restarts},
                   {"deadline_missed", f.deadline_missed[i]},
-                  {"liveliness_lost", f.liveliness_lost[i]}});
+                  {"liveliness_lost", f.liveliness_lost[i]},
+                  {"clock", clock_json(f.clocks[idx < rp.truck_index ? 0 : 1], p.t0_real_ns - p.t0_ns)}});
   }
   j["neighbours"] = nb;
+  j["dds_security"] = su.dds_security_dir.empty() ? json(nullptr) : json(su.dds_security_dir);
+  j["clock_exchanges_rejected"] = f.clock_rejected;
+  j["clock_replies_sent"] = f.clock_replies_sent;
   const auto& lat = p.faults.link_latency;
   j["link_latency_us"] = {{"p50", lat.percentile_us(0.5)},
                           {"p99", lat.percentile_us(0.99)},

@@ -23,6 +23,8 @@ struct RunFacts {
   // Read from the DDS link before it was closed.
   std::array<std::uint32_t, comms::kMaxTrucks + 1> deadline_missed{}, liveliness_lost{};
   std::uint64_t dds_write_errors = 0;
+  std::array<comms::ClockReport, 2> clocks{};  // the lead's and the follower's, at the end
+  std::uint64_t clock_rejected = 0, clock_replies_sent = 0;
 };
 
 // Prints the table and summary to stdout; writes the JSON when asked. Returns an exit code.

@@ -127,6 +127,11 @@ void close_link(Setup& su, RunFacts& f) {
     f.liveliness_lost[i] = su.link->events().liveliness_lost[i].load();
   }
   f.dds_write_errors = su.link->write_errors();
+  const int self = su.cfg.runtime.truck_index;
+  f.clocks[0] = su.link->clock_report(self - 1, runtime::now_ns());
+  f.clocks[1] = su.link->clock_report(self + 1, runtime::now_ns());
+  f.clock_rejected = su.link->events().clock_rejected.load();
+  f.clock_replies_sent = su.link->events().clock_replies_sent.load();
   su.link.reset();
 }
 
@@ -195,6 +200,7 @@ int run(const Options& o) {
   f.counter_ok = runtime::alloc::self_test();
   p.t0_ns = runtime::now_ns() + 2'000'000;
   p.t0_real_ns = runtime::realtime_ns() + 2'000'000;
+  if (su.link) su.link->set_wire_clock(p.t0_real_ns - p.t0_ns);  // the clock our sample times are on
   p.ch.hb_release_ns = p.t0_ns + task(TaskId::kControl).spec.offset_ns - su.control_period_ns;
   p.ch.hb_end_ns = p.t0_ns + task(TaskId::kControl).spec.offset_ns;
   const bool refuse = runtime::alloc::available() && !f.counter_ok;

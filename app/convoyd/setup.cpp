@@ -191,6 +191,14 @@ void open_link(const Options& o, Setup& su) {
   lc.read_leader_command = rp.truck_index == 1;
   lc.on_states = &on_states;
   lc.on_states_ctx = su.receive.get();  // filled before the first sample can count
+  lc.clock_limits.max_rtt_s = rp.clock_max_rtt_s;
+  lc.clock_limits.max_error_s = rp.clock_max_error_s;
+  lc.clock_limits.jump_s = rp.clock_jump_s;
+  if (!o.no_security) {
+    lc.security_dir = o.security_dir.empty() ? "/etc/convoy/dds/truck-" + std::to_string(rp.truck_index) : o.security_dir;
+    if (const std::string why = comms::security_dir_problem(lc.security_dir); !why.empty()) throw StartupError{why};
+  }
+  su.dds_security_dir = lc.security_dir;
   su.dds_config_uri = lc.config_uri;
   try {
     su.link = std::make_unique<comms::DdsLink>(lc);

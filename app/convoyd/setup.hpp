@@ -29,6 +29,10 @@ struct Options {
   std::uint32_t domain = 0;
   std::string dds_config;        // Cyclone XML file; empty = Cyclone's defaults
   std::string comms = "dds";     // dds | off
+  // DDS Security: this truck's identity directory (toolchain/convoy-keys makes one per
+  // truck); empty: /etc/convoy/dds/truck-<index>. no_security: a plain participant.
+  std::string security_dir;
+  bool no_security = false;
   std::string inject_stall;      // "T:MS"
   double inject_alloc_s = -1.0;  // fault injection: one heap allocation in control at T
   std::string inject_bus_off;    // "T:MS": the simulated CAN bus goes off (mock HAL)

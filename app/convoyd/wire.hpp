@@ -16,11 +16,12 @@ static_assert(comms::kMaxMode == static_cast<std::uint8_t>(stack::RunMode::kPlan
 // NeighbourState.faults bits (stack/neighbour_state.hpp): 1 HAL fault, 2 stall guard, 4 HAL link lost.
 static_assert(comms::kKnownFaultBits == (1u | 2u | 4u), "a new fault bit: add it to comms::kKnownFaultBits");
 
-// A received state in this truck's mission clock: t_sample = t_now - age, the age from
-// the two trucks' realtime clocks, never negative (a sample is not from the future).
+// A received state in this truck's mission clock: t_sample = t_now - age, the age on the
+// sender's clock (`now_sender_ns`: our receive time there, by the clock estimate), never
+// negative (a sample is not from the future).
 [[nodiscard]] inline stack::NeighbourState from_wire(const comms::WireState& m, double t_now,
-                                                     std::int64_t now_real_ns) {
-  const double age = std::max(0.0, static_cast<double>(now_real_ns - m.sample_time_ns) * 1e-9);
+                                                     std::int64_t now_sender_ns) {
+  const double age = std::max(0.0, static_cast<double>(now_sender_ns - m.sample_time_ns) * 1e-9);
   stack::NeighbourState s;
   s.t_sample = t_now - age;
   s.px = m.px;
@@ -37,7 +38,8 @@ static_assert(comms::kKnownFaultBits == (1u | 2u | 4u), "a new fault bit: add it
   return s;
 }
 
-// Our state for the wire. `t0_real_ns`: CLOCK_REALTIME at mission time 0.
+// Our state for the wire. `t0_real_ns`: CLOCK_REALTIME at mission time 0, so the sample
+// time is on the wire clock (the wall clock at start plus the monotonic time since).
 [[nodiscard]] inline comms::WireState to_wire(const stack::NeighbourState& s, std::uint8_t truck,
                                               std::uint32_t convoy_id, std::uint32_t seq, std::int64_t t0_real_ns) {
   comms::WireState w;

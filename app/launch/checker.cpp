@@ -69,7 +69,7 @@ comms::TruthState ConvoyChecker::follow_motor_controller(comms::TruthState s, do
 }
 
 void ConvoyChecker::look(comms::DdsLink& truth_topic, double t) {
-  const std::int64_t now = runtime::realtime_ns();
+  const std::int64_t now = runtime::now_ns();  // truth is stamped on the host's monotonic clock
   read_truth(truth_topic, now, t);
   check_now(now, t);
 }

@@ -40,6 +40,9 @@ void declare_flags(CLI::App& app, Options& o, RepeatedFlags& repeated) {
   app.add_option("--out", o.out_dir, "keep each truck's output, JSON report and field log (truckN.mcap) here (default: a temporary directory)")
       ->check(runtime::writable_dir());
   app.add_option("--convoyd", o.convoyd, "the convoyd binary")->capture_default_str();
+  app.add_flag("--no-security", o.no_security,
+               "run the convoy without DDS Security (by default the launcher makes throw-away keys for this run "
+               "in OUT/keys with convoy-keys, and every truck and the launcher use them)");
 }
 
 bool is_truck(const std::optional<FaultEvent>& e, int trucks) { return e && e->truck >= 1 && e->truck <= trucks; }

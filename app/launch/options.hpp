@@ -47,6 +47,7 @@ struct Options {
   std::string out_dir;             // empty: a temporary directory
   std::string convoyd;
   std::vector<TruckEnv> truck_env;  // in the order given
+  bool no_security = false;        // plain DDS; by default throw-away DDS Security keys in OUT/keys
 };
 
 // Set when there is nothing to run: --help (kExitOk), or a usage error already

@@ -1,12 +1,14 @@
 #include "session.hpp"
 
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <optional>
 #include <thread>
@@ -80,6 +82,7 @@ class LaunchSession {
   nlohmann::json report(const CheckSummary& check, std::int64_t start_real);
   [[nodiscard]] TruckCommand truck_command() const;
   [[nodiscard]] comms::LinkConfig launcher_link() const;
+  void make_keys();
   [[nodiscard]] CheckerParams checker_params() const;
   void release();
 
@@ -94,6 +97,7 @@ class LaunchSession {
   std::uint32_t cmd_seq_ = 0;
   double next_cmd_ = 0.0;
   int rc_ = kExitOk;
+  std::string keys_dir_;  // this run's DDS Security material; empty: --no-security
 };
 
 int LaunchSession::run() {
@@ -116,6 +120,7 @@ nlohmann::json LaunchSession::drive_and_report() {
     (void)Netns::remove_stale(log_);
     nets_.emplace(ids_.netns_tag, options_.trucks, log_);
   }
+  if (!options_.no_security) make_keys();
   trucks_.start_all(truck_command(), nets_ ? &*nets_ : nullptr, log_);
   // The launcher's own participant (checker, leader command) must be created inside
   // namespace 0: Cyclone's threads and sockets stay where they were made.
@@ -203,14 +208,41 @@ TruckCommand LaunchSession::truck_command() const {
           .scenario_file = options_.scenario_file,
           .dds_config = dds_config_,
           .out_dir = options_.out_dir,
+          .security_root = keys_dir_,
           .convoy_size = options_.trucks,
           .domain = ids_.domain,
           .convoy_id = ids_.convoy_id,
           .env = options_.truck_env};
 }
 
+// Throw-away DDS Security material for this run (toolchain/convoy-keys), in OUT/keys: the
+// trucks get theirs, the launcher (leader commands, the checker's truth) the station's.
+void LaunchSession::make_keys() {
+  std::string tool = CONVOY_KEYS_PATH;
+  if (const char* env = std::getenv("CONVOY_KEYS"); env && *env) tool = env;
+  if (!std::filesystem::exists(tool)) tool = "convoy-keys";  // installed: on the PATH
+  keys_dir_ = options_.out_dir + "/keys";
+  const auto quote = [](const std::string& s) {
+    std::string q = "'";
+    for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+    return q + "'";
+  };
+  const std::string cmd = quote(tool) + " --convoy " + std::to_string(ids_.convoy_id) + " --trucks " +
+                          std::to_string(options_.trucks) + " --days 2 --force --out " + quote(keys_dir_) + " >> " +
+                          quote(options_.out_dir + "/launch.log") + " 2>&1";
+  std::fprintf(log_, "+ %s\n", cmd.c_str());
+  std::fflush(log_);
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    throw std::runtime_error("cannot make this run's DDS Security keys (" + tool + ", exit " +
+                             std::to_string(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1) + "; see " + options_.out_dir +
+                             "/launch.log), or run with --no-security");
+  }
+}
+
 comms::LinkConfig LaunchSession::launcher_link() const {
   comms::LinkConfig lc;
+  if (!keys_dir_.empty()) lc.security_dir = keys_dir_ + "/station";
   lc.domain = ids_.domain;
   lc.config_uri = "file://" + dds_config_;
   lc.self = 0;

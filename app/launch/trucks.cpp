@@ -17,7 +17,7 @@ namespace convoy::launch {
 namespace {
 
 std::vector<std::string> convoyd_argv(const TruckCommand& c, const TruckProcess& t, const std::string& log) {
-  return {c.convoyd,
+  std::vector<std::string> argv{c.convoyd,
           "--hal", "mock",
           "--config", c.config_file,
           "--scenario", c.scenario_file,
@@ -28,6 +28,13 @@ std::vector<std::string> convoyd_argv(const TruckCommand& c, const TruckProcess&
           "--dds-config", c.dds_config,
           "--profile-json", t.json,
           "--log", log};
+  if (c.security_root.empty()) {
+    argv.emplace_back("--no-security");
+  } else {
+    argv.emplace_back("--security");
+    argv.push_back(c.security_root + "/truck-" + std::to_string(t.index));
+  }
+  return argv;
 }
 
 // The launcher's environment with truck `truck`'s --truck-env variables set: a variable

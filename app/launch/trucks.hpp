@@ -26,6 +26,7 @@ struct TruckProcess {
 // What every convoyd of one run is started with.
 struct TruckCommand {
   std::string convoyd, config_file, scenario_file, dds_config, out_dir;
+  std::string security_root;  // convoy-keys' output: truck k runs with security_root/truck-k; empty: --no-security
   int convoy_size = 0;
   std::uint32_t domain = 0, convoy_id = 0;
   std::vector<TruckEnv> env;  // --truck-env: added to (or replacing in) the launcher's environment

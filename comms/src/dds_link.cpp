@@ -42,23 +42,96 @@ struct QosDeleter {
 };
 using Qos = std::unique_ptr<dds_qos_t, QosDeleter>;
 
+
+// DDS Security by participant QoS properties (the DDS Security specification's names, as
+// Cyclone reads them): the three built-in plugins from Debian's libddsc package, and this
+// identity's files made by toolchain/convoy-keys.
+const char* const kSecurityFiles[] = {"identity_ca.pem", "cert.pem", "key.pem", "permissions_ca.pem", "governance.p7s",
+                                      "permissions.p7s"};
+
+void apply_security(dds_qos_t* q, const std::string& dir) {
+  const std::string lib = CONVOY_DDS_SECURITY_LIB_DIR;
+  const auto file = [&](const char* name) { return "file:" + dir + "/" + name; };
+  const std::pair<std::string, std::string> props[] = {
+      {"dds.sec.auth.library.path", lib + "/libdds_security_auth.so"},
+      {"dds.sec.auth.library.init", "init_authentication"},
+      {"dds.sec.auth.library.finalize", "finalize_authentication"},
+      {"dds.sec.crypto.library.path", lib + "/libdds_security_crypto.so"},
+      {"dds.sec.crypto.library.init", "init_crypto"},
+      {"dds.sec.crypto.library.finalize", "finalize_crypto"},
+      {"dds.sec.access.library.path", lib + "/libdds_security_ac.so"},
+      {"dds.sec.access.library.init", "init_access_control"},
+      {"dds.sec.access.library.finalize", "finalize_access_control"},
+      {"dds.sec.auth.identity_ca", file("identity_ca.pem")},
+      {"dds.sec.auth.identity_certificate", file("cert.pem")},
+      {"dds.sec.auth.private_key", file("key.pem")},
+      {"dds.sec.access.permissions_ca", file("permissions_ca.pem")},
+      {"dds.sec.access.governance", file("governance.p7s")},
+      {"dds.sec.access.permissions", file("permissions.p7s")},
+  };
+  for (const auto& [k, v] : props) dds_qset_prop(q, k.c_str(), v.c_str());
+}
+
+std::int64_t real_ns() {
+  timespec rt{};
+  clock_gettime(CLOCK_REALTIME, &rt);
+  return static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec;
+}
+
 }  // namespace
+
+std::string security_dir_problem(const std::string& dir) {
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+    return dir + ": no DDS Security directory (make one per truck with toolchain/convoy-keys, or run with --no-security)";
+  }
+  for (const char* f : kSecurityFiles) {
+    const std::string path = dir + "/" + f;
+    if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || ::access(path.c_str(), R_OK) != 0) {
+      return path + ": missing or unreadable (toolchain/convoy-keys makes it)";
+    }
+    if (std::string(f) == "key.pem" && (st.st_mode & 0077) != 0) {
+      return path + ": the private key is readable by others (chmod 600 it)";
+    }
+  }
+  return {};
+}
 
 struct DdsLink::Impl {
   LinkConfig cfg;
-  dds_entity_t domain = 0, participant = 0, publisher = 0, subscriber = 0, state_publisher = 0, state_subscriber = 0;
-  dds_entity_t state_topic = 0, truth_topic = 0, command_topic = 0;
-  dds_entity_t state_writer = 0, state_reader = 0, truth_writer = 0, truth_reader = 0;
+  dds_entity_t domain = 0, participant = 0, publisher = 0, subscriber = 0, state_publisher = 0;
+  dds_entity_t state_topic = 0, truth_topic = 0, command_topic = 0, clock_topic = 0;
+  dds_entity_t state_writer = 0, truth_writer = 0, truth_reader = 0, clock_writer = 0;
   dds_entity_t command_writer = 0, command_reader = 0;
+  // One subscriber and state reader per partition heard, so that every sample is known
+  // to have come through truck k's partition (which only truck k's identity may write).
+  struct Heard {
+    Impl* self = nullptr;
+    std::uint8_t truck = 0;  // the partition's truck; 0: the observers' "truck-*"
+    dds_entity_t subscriber = 0, state_reader = 0, clock_reader = 0;
+  };
+  std::array<Heard, 3> heard{};
+  int n_heard = 0;
   LinkEvents events;
   std::atomic<std::uint64_t> write_errors{0};
   // Which writer (publication handle) speaks for which truck, learned from samples, so
   // a liveliness change can be pinned on a truck.
   std::array<std::atomic<dds_instance_handle_t>, kMaxTrucks + 1> writer_of{};
-  dds_listener_t* listener = nullptr;
+
+  // The clocks: requests out (seq, t1) so that each reply is matched once; estimates in.
+  std::atomic<std::int64_t> wire_offset_ns{0};
+  std::atomic<std::uint32_t> clock_seq{0};
+  static constexpr std::size_t kPending = 16;
+  std::array<std::atomic<std::uint64_t>, kPending> pending{};  // seq << 8 | the truck asked; 0: answered
+  std::array<std::atomic<std::int64_t>, kPending> pending_t1{};
+  std::array<ClockEstimate, kMaxTrucks + 1> clocks;
+  std::array<std::atomic<std::int64_t>, kMaxTrucks + 1> wall_offset_ns{};
+  std::array<std::atomic<bool>, kMaxTrucks + 1> wall_offset_known{};
+
+  std::int64_t wire_now() const { return mono_ns() + wire_offset_ns.load(std::memory_order_relaxed); }
 
   static void on_deadline(dds_entity_t reader, const dds_requested_deadline_missed_status_t st, void* arg) {
-    auto* self = static_cast<Impl*>(arg);
+    auto* self = static_cast<Heard*>(arg)->self;
     convoy_msg_NeighbourState key{};
     if (dds_instance_get_key(reader, st.last_instance_handle, &key) != DDS_RETCODE_OK) return;
     if (key.truck > kMaxTrucks) return;
@@ -66,7 +139,7 @@ struct DdsLink::Impl {
     self->events.deadline_missed[key.truck].fetch_add(1, std::memory_order_relaxed);
   }
   static void on_liveliness(dds_entity_t, const dds_liveliness_changed_status_t st, void* arg) {
-    auto* self = static_cast<Impl*>(arg);
+    auto* self = static_cast<Heard*>(arg)->self;
     if (st.not_alive_count_change <= 0 && st.alive_count_change >= 0) return;
     for (int t = 1; t <= kMaxTrucks; ++t) {
       if (self->writer_of[static_cast<std::size_t>(t)].load(std::memory_order_acquire) == st.last_publication_handle) {
@@ -77,17 +150,15 @@ struct DdsLink::Impl {
   }
 
   static void on_data(dds_entity_t reader, void* arg) {
-    auto* self = static_cast<Impl*>(arg);
+    auto* h = static_cast<Heard*>(arg);
+    Impl* self = h->self;
     WireState batch[16];
-    for (int n = self->take(reader, batch, 16); n > 0; n = self->take(reader, batch, 16)) {
-      timespec rt{};
-      clock_gettime(CLOCK_REALTIME, &rt);
-      self->cfg.on_states(self->cfg.on_states_ctx, batch, n, mono_ns(),
-                          static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec);
+    for (int n = self->take(reader, h->truck, batch, 16); n > 0; n = self->take(reader, h->truck, batch, 16)) {
+      self->cfg.on_states(self->cfg.on_states_ctx, batch, n, mono_ns(), real_ns());
     }
   }
 
-  int take(dds_entity_t reader, WireState* out, int max) {
+  int take(dds_entity_t reader, std::uint8_t heard_in, WireState* out, int max) {
     constexpr int kBatch = 16;
     convoy_msg_NeighbourState buf[kBatch];
     void* samples[kBatch];
@@ -99,17 +170,78 @@ struct DdsLink::Impl {
     for (int i = 0; i < n; ++i) {
       if (!infos[i].valid_data) continue;
       const convoy_msg_NeighbourState& s = buf[i];
-      if (s.truck >= 1 && s.truck <= kMaxTrucks) {
+      if (s.truck >= 1 && s.truck <= kMaxTrucks && (heard_in == 0 || heard_in == s.truck)) {
         writer_of[s.truck].store(infos[i].publication_handle, std::memory_order_release);
       }
       out[k++] = {s.truck, s.convoy_id, s.seq, s.sample_time_ns, s.publish_time_ns, s.px, s.py, s.yaw, s.speed,
-                  s.steer, s.accel, s.path_s, s.target_speed, s.mode, s.faults, s.mission_seq};
+                  s.steer, s.accel, s.path_s, s.target_speed, s.mode, s.faults, s.mission_seq, heard_in};
     }
     return k;
   }
 
+  // Clock requests are answered at once, on the receive thread; replies feed the estimate.
+  static void on_clock(dds_entity_t reader, void* arg) {
+    auto* h = static_cast<Heard*>(arg);
+    Impl* self = h->self;
+    constexpr int kBatch = 8;
+    convoy_msg_ClockExchange buf[kBatch];
+    void* samples[kBatch];
+    dds_sample_info_t infos[kBatch];
+    for (int i = 0; i < kBatch; ++i) samples[i] = &buf[i];
+    for (;;) {
+      const dds_return_t n = dds_take(reader, samples, infos, kBatch, kBatch);
+      if (n <= 0) return;
+      const std::int64_t t_mono = mono_ns();
+      const std::int64_t t_wire = t_mono + self->wire_offset_ns.load(std::memory_order_relaxed);
+      const std::int64_t t_real = real_ns();
+      for (int i = 0; i < n; ++i) {
+        if (infos[i].valid_data) self->clock_message(buf[i], h->truck, t_mono, t_wire, t_real);
+      }
+    }
+  }
+
+  void clock_message(const convoy_msg_ClockExchange& m, std::uint8_t heard_in, std::int64_t t_mono, std::int64_t t_wire,
+                     std::int64_t t_real) {
+    if (m.convoy_id != cfg.convoy_id || m.from != heard_in || m.from == 0 || m.from > kMaxTrucks ||
+        m.to != static_cast<std::uint8_t>(cfg.self)) {
+      events.clock_rejected.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    if (!m.reply) {
+      convoy_msg_ClockExchange r{};
+      r.from = static_cast<std::uint8_t>(cfg.self);
+      r.to = m.from;
+      r.convoy_id = cfg.convoy_id;
+      r.seq = m.seq;
+      r.reply = true;
+      r.t1_ns = m.t1_ns;
+      r.t2_ns = t_wire;
+      r.t3_real_ns = real_ns();
+      r.t3_ns = wire_now();
+      if (dds_write(clock_writer, &r) == DDS_RETCODE_OK) {
+        events.clock_replies_sent.fetch_add(1, std::memory_order_relaxed);
+      } else {
+        write_errors.fetch_add(1, std::memory_order_relaxed);
+      }
+      return;
+    }
+    // A reply counts once, and only to a request of ours still waiting for it.
+    const std::size_t slot = m.seq % kPending;
+    std::uint64_t want = (static_cast<std::uint64_t>(m.seq) << 8) | m.from;
+    if (pending_t1[slot].load(std::memory_order_acquire) != m.t1_ns ||
+        !pending[slot].compare_exchange_strong(want, 0, std::memory_order_acq_rel)) {
+      events.clock_rejected.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    const ClockTook took = clocks[m.from].add(m.t1_ns, m.t2_ns, m.t3_ns, t_mono);
+    if (took != ClockTook::kSlow) {
+      const std::int64_t rtt = (t_mono - m.t1_ns) - (m.t3_ns - m.t2_ns);
+      wall_offset_ns[m.from].store(m.t3_real_ns + rtt / 2 - t_real, std::memory_order_relaxed);
+      wall_offset_known[m.from].store(true, std::memory_order_release);
+    }
+  }
+
   ~Impl() {
-    if (listener) dds_delete_listener(listener);
     if (participant > 0) dds_delete(participant);
     if (domain > 0) dds_delete(domain);
   }
@@ -118,6 +250,8 @@ struct DdsLink::Impl {
 DdsLink::DdsLink(const LinkConfig& c) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.cfg = c;
+  m.wire_offset_ns.store(real_ns() - mono_ns());  // until set_wire_clock(): the same, to a few microseconds
+  for (auto& e : m.clocks) e.set_limits(c.clock_limits);
   if (!c.config_uri.empty()) {
     m.domain = dds_create_domain(c.domain, c.config_uri.c_str());
     if (m.domain < 0) {
@@ -129,7 +263,19 @@ DdsLink::DdsLink(const LinkConfig& c) : impl_(std::make_unique<Impl>()) {
   // should ever reach the own-index check.
   Qos ppq(dds_create_qos());
   dds_qset_ignorelocal(ppq.get(), DDS_IGNORELOCAL_PARTICIPANT);
-  m.participant = check(dds_create_participant(c.domain, ppq.get(), nullptr), "participant");
+  if (!c.security_dir.empty()) {
+    if (const std::string problem = security_dir_problem(c.security_dir); !problem.empty()) throw CommsError(problem);
+    apply_security(ppq.get(), c.security_dir);
+  }
+  m.participant = dds_create_participant(c.domain, ppq.get(), nullptr);
+  if (m.participant < 0) {
+    throw CommsError(std::string("DDS: cannot create the participant") +
+                     (c.security_dir.empty() ? std::string()
+                                             : " with the DDS Security identity in " + c.security_dir +
+                                                   " (a certificate not signed by its identity CA, permissions not "
+                                                   "signed by its permissions CA, or expired; Cyclone's log says which)") +
+                     ": " + dds_strretcode(m.participant));
+  }
 
   const std::string partition = "convoy-" + std::to_string(c.convoy_id);
   Qos pq(dds_create_qos());
@@ -148,19 +294,23 @@ DdsLink::DdsLink(const LinkConfig& c) : impl_(std::make_unique<Impl>()) {
   const std::string own = truck_partition(c.self);
   dds_qset_partition1(spq.get(), own.c_str());
   if (c.write_state) m.state_publisher = check(dds_create_publisher(m.participant, spq.get(), nullptr), "state publisher");
-  std::vector<std::string> heard;
-  if (c.self <= 0) {
-    heard.push_back(partition + ".truck-*");
-  } else {
-    heard.push_back(own);
-    if (c.self > 1) heard.push_back(truck_partition(c.self - 1));
-    if (c.convoy_size <= 0 || c.self < c.convoy_size) heard.push_back(truck_partition(c.self + 1));
+  const auto hear = [&](std::uint8_t truck, const std::string& name) {
+    Impl::Heard& h = m.heard[static_cast<std::size_t>(m.n_heard++)];
+    h.self = &m;
+    h.truck = truck;
+    Qos q(dds_create_qos());
+    dds_qset_partition1(q.get(), name.c_str());
+    h.subscriber = check(dds_create_subscriber(m.participant, q.get(), nullptr), "state subscriber");
+  };
+  if (c.read_state) {
+    if (c.self <= 0) {
+      hear(0, partition + ".truck-*");
+    } else {
+      hear(static_cast<std::uint8_t>(c.self), own);
+      if (c.self > 1) hear(static_cast<std::uint8_t>(c.self - 1), truck_partition(c.self - 1));
+      if (c.convoy_size <= 0 || c.self < c.convoy_size) hear(static_cast<std::uint8_t>(c.self + 1), truck_partition(c.self + 1));
+    }
   }
-  std::vector<const char*> heard_c;
-  for (const auto& h : heard) heard_c.push_back(h.c_str());
-  Qos ssq(dds_create_qos());
-  dds_qset_partition(ssq.get(), static_cast<std::uint32_t>(heard_c.size()), heard_c.data());
-  if (c.read_state) m.state_subscriber = check(dds_create_subscriber(m.participant, ssq.get(), nullptr), "state subscriber");
 
   // The state stream: periodic, latest value only.
   Qos sq(dds_create_qos());
@@ -172,12 +322,36 @@ DdsLink::DdsLink(const LinkConfig& c) : impl_(std::make_unique<Impl>()) {
   m.state_topic = check(dds_create_topic(m.participant, &convoy_msg_NeighbourState_desc, "convoy_state", sq.get(), nullptr),
                         "topic convoy_state");
   if (c.write_state) m.state_writer = check(dds_create_writer(m.state_publisher, m.state_topic, sq.get(), nullptr), "state writer");
-  if (c.read_state) {
-    m.listener = dds_create_listener(&m);
-    dds_lset_requested_deadline_missed(m.listener, &Impl::on_deadline);
-    dds_lset_liveliness_changed(m.listener, &Impl::on_liveliness);
-    if (c.on_states) dds_lset_data_available(m.listener, &Impl::on_data);
-    m.state_reader = check(dds_create_reader(m.state_subscriber, m.state_topic, sq.get(), m.listener), "state reader");
+  for (int i = 0; i < m.n_heard; ++i) {
+    Impl::Heard& h = m.heard[static_cast<std::size_t>(i)];
+    dds_listener_t* l = dds_create_listener(&h);
+    dds_lset_requested_deadline_missed(l, &Impl::on_deadline);
+    dds_lset_liveliness_changed(l, &Impl::on_liveliness);
+    if (c.on_states) dds_lset_data_available(l, &Impl::on_data);
+    h.state_reader = dds_create_reader(h.subscriber, m.state_topic, sq.get(), l);
+    dds_delete_listener(l);  // the reader keeps a copy
+    check(h.state_reader, "state reader");
+  }
+
+  // The clock exchange: between neighbours only, in the same partitions as the states;
+  // best effort (a lost exchange is just not counted), a few of each pair kept.
+  if (c.clock_sync && c.self >= 1 && c.write_state && c.read_state) {
+    Qos kq(dds_create_qos());
+    dds_qset_reliability(kq.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+    dds_qset_history(kq.get(), DDS_HISTORY_KEEP_LAST, 4);
+    dds_qset_ignorelocal(kq.get(), DDS_IGNORELOCAL_PARTICIPANT);
+    m.clock_topic = check(dds_create_topic(m.participant, &convoy_msg_ClockExchange_desc, "convoy_clock", kq.get(), nullptr),
+                          "topic convoy_clock");
+    m.clock_writer = check(dds_create_writer(m.state_publisher, m.clock_topic, kq.get(), nullptr), "clock writer");
+    for (int i = 0; i < m.n_heard; ++i) {
+      Impl::Heard& h = m.heard[static_cast<std::size_t>(i)];
+      if (h.truck == c.self) continue;  // our own partition: only an impostor would write there
+      dds_listener_t* l = dds_create_listener(&h);
+      dds_lset_data_available(l, &Impl::on_clock);
+      h.clock_reader = dds_create_reader(h.subscriber, m.clock_topic, kq.get(), l);
+      dds_delete_listener(l);
+      check(h.clock_reader, "clock reader");
+    }
   }
 
   // Commands: reliable, the newest one counts, late joiners get it.
@@ -219,7 +393,7 @@ bool DdsLink::publish(const WireState& s) {
   m.sample_time_ns = s.sample_time_ns;
   timespec rt{};
   clock_gettime(CLOCK_REALTIME, &rt);
-  m.publish_time_ns = static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec;
+  m.publish_time_ns = impl_->wire_now();
   m.px = s.px;
   m.py = s.py;
   m.yaw = s.yaw;
@@ -279,8 +453,16 @@ bool DdsLink::publish(const LeaderCmd& c) {
 }
 
 int DdsLink::take_states(WireState* out, int max) {
-  if (!impl_->state_reader || max <= 0) return 0;
-  return impl_->take(impl_->state_reader, out, max);
+  Impl& m = *impl_;
+  int k = 0;
+  for (int i = 0; i < m.n_heard && k < max; ++i) {
+    const Impl::Heard& h = m.heard[static_cast<std::size_t>(i)];
+    for (int n = m.take(h.state_reader, h.truck, out + k, max - k); n > 0 && k < max;
+         n = k < max ? m.take(h.state_reader, h.truck, out + k, max - k) : 0) {
+      k += n;
+    }
+  }
+  return k;
 }
 
 int DdsLink::take_truth(TruthState* out, int max) {
@@ -329,6 +511,48 @@ bool DdsLink::take_leader_command(LeaderCmd& out) {
 }
 
 const LinkEvents& DdsLink::events() const { return impl_->events; }
+
+void DdsLink::set_wire_clock(std::int64_t offset_ns) { impl_->wire_offset_ns.store(offset_ns, std::memory_order_relaxed); }
+
+void DdsLink::request_clocks() {
+  Impl& m = *impl_;
+  if (!m.clock_writer) return;
+  const int self = m.cfg.self;
+  for (const int to : {self - 1, self + 1}) {
+    if (to < 1 || (m.cfg.convoy_size > 0 && to > m.cfg.convoy_size) || to > kMaxTrucks) continue;
+    convoy_msg_ClockExchange r{};
+    r.from = static_cast<std::uint8_t>(self);
+    r.to = static_cast<std::uint8_t>(to);
+    r.convoy_id = m.cfg.convoy_id;
+    r.seq = m.clock_seq.fetch_add(1, std::memory_order_relaxed) + 1;
+    r.reply = false;
+    const std::size_t slot = r.seq % Impl::kPending;
+    r.t1_ns = mono_ns();
+    m.pending_t1[slot].store(r.t1_ns, std::memory_order_relaxed);
+    m.pending[slot].store((static_cast<std::uint64_t>(r.seq) << 8) | r.to, std::memory_order_release);
+    if (dds_write(m.clock_writer, &r) != DDS_RETCODE_OK) m.write_errors.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+ClockView DdsLink::clock(int truck, std::int64_t now_mono_ns) const {
+  if (truck < 1 || truck > kMaxTrucks) return {};
+  return impl_->clocks[static_cast<std::size_t>(truck)].view(now_mono_ns);
+}
+
+ClockReport DdsLink::clock_report(int truck, std::int64_t now_mono_ns) const {
+  ClockReport r;
+  if (truck < 1 || truck > kMaxTrucks) return r;
+  const auto t = static_cast<std::size_t>(truck);
+  const ClockEstimate& e = impl_->clocks[t];
+  r.view = e.view(now_mono_ns);
+  r.exchanges = e.exchanges();
+  r.slow = e.slow();
+  r.outliers = e.outliers();
+  r.resets = e.resets();
+  r.wall_offset_known = impl_->wall_offset_known[t].load(std::memory_order_acquire);
+  r.wall_offset_ns = impl_->wall_offset_ns[t].load(std::memory_order_relaxed);
+  return r;
+}
 std::uint64_t DdsLink::write_errors() const { return impl_->write_errors.load(); }
 
 }  // namespace convoy::comms

@@ -24,6 +24,8 @@ const char* to_string(Reject r) {
     case Reject::kSequenceJump: return "sequence_jump";
     case Reject::kRestartTooSoon: return "restart_too_soon";
     case Reject::kRateLimit: return "rate_limit";
+    case Reject::kWrongPartition: return "wrong_partition";
+    case Reject::kClockUnknown: return "clock_unknown";
     case Reject::kCount: break;
   }
   return "unknown";
@@ -38,9 +40,10 @@ std::uint64_t NeighbourTable::rejected_total() const {
   return n;
 }
 
-NeighbourTable::Verdict NeighbourTable::offer(const WireState& m, std::int64_t recv_mono_ns, std::int64_t now_real_ns,
-                                              Reject* why) {
+NeighbourTable::Verdict NeighbourTable::offer(const WireState& m, std::int64_t recv_mono_ns, std::int64_t now_sender_ns,
+                                              Reject* why, bool clock_known) {
   if (m.convoy_id != convoy_id_) return reject(Reject::kForeignConvoy, why);
+  if (m.heard_in != 0 && m.heard_in != m.truck) return reject(Reject::kWrongPartition, why);
   if (m.truck == self_) return reject(Reject::kOwnIndex, why);
   if (m.truck == 0 || m.truck > size_) return reject(Reject::kBadIndex, why);
   NeighbourSlot* slot = nullptr;
@@ -61,7 +64,8 @@ NeighbourTable::Verdict NeighbourTable::offer(const WireState& m, std::int64_t r
   if (std::abs(m.steer) > p_.max_steer) return reject(Reject::kSteer, why);
   if (m.mode > kMaxMode) return reject(Reject::kUnknownMode, why);
   if ((m.faults & ~kKnownFaultBits) != 0) return reject(Reject::kUnknownFaults, why);
-  const double age = static_cast<double>(now_real_ns - m.sample_time_ns) * 1e-9;
+  if (!clock_known) return reject(Reject::kClockUnknown, why);
+  const double age = static_cast<double>(now_sender_ns - m.sample_time_ns) * 1e-9;
   if (age > p_.max_age_s) return reject(Reject::kStale, why);
   if (age < -p_.max_future_s) return reject(Reject::kFuture, why);
 

@@ -6,6 +6,12 @@
 // see. Tests start it beside a real convoyd to prove that the LiDAR check of the
 // neighbours' claims catches what the messages cannot show.
 //
+// It is also the attacker of the security tests: `--security DIR` gives it an identity
+// (another truck's, say), `--claim J` writes truck J's index into its samples while it
+// publishes in truck K's partition, and `--command` publishes joystick LeaderCommands
+// (10 m/s, full steer) instead of states. DDS Security refusing one of its writers ends
+// it with exit 2 and DDS's word for it.
+//
 // At the end it prints one JSON line: {"published":N,"heard":M}
 #include <time.h>
 
@@ -36,6 +42,13 @@ int main(int argc, char** argv) {
   std::string config;
   int truck = 2, convoy_size = 2;
   double offset_m = 3.0, duration_s = 5.0, rate_hz = 50.0;
+  std::string security;
+  int claim = 0;
+  bool command = false;
+  app.add_option("--security", security, "DDS Security identity directory (convoy-keys); default: none");
+  app.add_option("--claim", claim, "the truck index its samples carry (default: --truck)")
+      ->check(CLI::Range(1, convoy::comms::kMaxTrucks));
+  app.add_flag("--command", command, "publish joystick leader commands (10 m/s, full steer) instead of states");
   app.add_option("--domain", domain, "DDS domain");
   app.add_option("--dds-config", config, "Cyclone XML file");
   app.add_option("--convoy-id", convoy_id, "convoy id");
@@ -52,11 +65,18 @@ int main(int argc, char** argv) {
     lc.convoy_id = convoy_id;
     lc.self = truck;
     lc.convoy_size = convoy_size;
+    lc.security_dir = security;
+    lc.write_state = !command;
+    lc.write_leader_command = command;
     convoy::comms::DdsLink link(lc);
+    if (claim == 0) claim = truck;
     const int anchor = truck > 1 ? truck - 1 : truck + 1;  // the real truck it places itself by
     const double sign = truck > 1 ? -1.0 : 1.0;
+    // Until it hears truck K-1 (an outsider never does) it claims a place of its own.
     convoy::comms::WireState heard{}, buf[16];
-    bool have = false;
+    heard.convoy_id = convoy_id;
+    heard.speed = heard.target_speed = 3.0;
+    heard.px = -sign * offset_m;
     long published = 0, n_heard = 0;
     std::uint32_t seq = 0;
     const auto period = std::chrono::duration<double>(1.0 / rate_hz);
@@ -66,14 +86,22 @@ int main(int argc, char** argv) {
         for (int k = 0; k < n; ++k) {
           if (buf[k].truck == anchor && buf[k].convoy_id == convoy_id) {
             heard = buf[k];
-            have = true;
             ++n_heard;
           }
         }
       }
-      if (have) {
+      if (command) {
+        convoy::comms::LeaderCmd c;
+        c.convoy_id = convoy_id;
+        c.seq = ++seq;
+        c.sample_time_ns = realtime_ns();
+        c.kind = 1;
+        c.target_speed = 10.0;
+        c.steer = 0.5;
+        if (link.publish(c)) ++published;
+      } else {
         convoy::comms::WireState w = heard;
-        w.truck = static_cast<std::uint8_t>(truck);
+        w.truck = static_cast<std::uint8_t>(claim);
         w.seq = ++seq;
         w.px = heard.px + sign * offset_m * std::cos(heard.yaw);
         w.py = heard.py + sign * offset_m * std::sin(heard.yaw);

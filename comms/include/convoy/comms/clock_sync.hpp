@@ -62,7 +62,8 @@ struct ClockView {
 
 class ClockEstimate {
  public:
-  explicit ClockEstimate(const ClockLimits& l = {}) : l_(l) {}
+  ClockEstimate() = default;
+  explicit ClockEstimate(const ClockLimits& l) : l_(l) {}
   void set_limits(const ClockLimits& l) { l_ = l; }
 
   // One exchange: t1, t4 on our CLOCK_MONOTONIC, t2, t3 on the neighbour's wire clock [ns].

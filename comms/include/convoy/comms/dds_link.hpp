@@ -2,6 +2,7 @@
 // The only door to Cyclone DDS (C API). Nothing outside comms/ includes a DDS header.
 //
 // Topics: "convoy_state" (NeighbourState, every truck writes its own instance),
+// "convoy_clock" (ClockExchange, between neighbours: the two-way time stamps),
 // "convoy_leader_command" (LeaderCommand, the station writes, truck 1 reads),
 // "convoy_sim_truth" (SimTruth, mock-HAL trucks write, the launcher's checker reads).
 // QoS for the state stream: best effort, KEEP_LAST 1, a deadline, automatic liveliness
@@ -17,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "convoy/comms/clock_sync.hpp"
 #include "convoy/comms/neighbour_table.hpp"
 
 namespace convoy::comms {
@@ -54,7 +56,19 @@ struct LinkConfig {
   bool write_leader_command = false;
   StateHandler on_states = nullptr;  // set: states are pushed to it; unset: take_states()
   void* on_states_ctx = nullptr;
+  // Trucks (self >= 1 that read and write states) estimate their neighbours' clocks
+  // (request_clocks(), clock()); replies to the neighbours' requests are automatic.
+  bool clock_sync = true;
+  ClockLimits clock_limits;
+  // DDS Security: a directory made by toolchain/convoy-keys for this participant's
+  // identity (truck-<k>, station, observer: key.pem, cert.pem, identity_ca.pem,
+  // permissions_ca.pem, governance.p7s, permissions.p7s). Empty: no DDS Security.
+  std::string security_dir;
 };
+
+// What is wrong with a DDS Security directory, or "" if nothing (every file present and
+// readable, the private key not readable by others).
+[[nodiscard]] std::string security_dir_problem(const std::string& dir);
 
 struct TruthState {
   std::uint8_t truck = 0;
@@ -81,6 +95,20 @@ struct LinkEvents {
   std::array<std::atomic<std::uint32_t>, kMaxTrucks + 1> deadline_missed{};
   std::array<std::atomic<std::int64_t>, kMaxTrucks + 1> liveliness_lost_ns{};
   std::array<std::atomic<std::uint32_t>, kMaxTrucks + 1> liveliness_lost{};
+  // Clock exchanges refused: another convoy, a writer speaking for another truck than
+  // its partition's, not addressed to us, or a reply to no request of ours (a replay).
+  std::atomic<std::uint64_t> clock_rejected{0};
+  std::atomic<std::uint64_t> clock_replies_sent{0};
+};
+
+// A neighbour's clock as reported (not used to control).
+struct ClockReport {
+  ClockView view;
+  std::uint64_t exchanges = 0, slow = 0, outliers = 0, resets = 0;
+  // Its CLOCK_REALTIME minus ours, from its last reply: what a wall-clock step looks
+  // like from here. Diagnostic only: ages come from `view`.
+  std::int64_t wall_offset_ns = 0;
+  bool wall_offset_known = false;
 };
 
 class DdsLink {
@@ -103,6 +131,15 @@ class DdsLink {
 
   [[nodiscard]] const LinkEvents& events() const;
   [[nodiscard]] std::uint64_t write_errors() const;
+
+  // The wire clock is our CLOCK_MONOTONIC plus this offset (the wall clock at mission
+  // start minus the monotonic clock then): publish times and clock replies are on it.
+  void set_wire_clock(std::int64_t offset_ns);
+  // Sends a clock request to each neighbour (the comms task, a few times a second).
+  void request_clocks();
+  // The estimate of truck k's wire clock against our CLOCK_MONOTONIC, as of now_mono_ns.
+  [[nodiscard]] ClockView clock(int truck, std::int64_t now_mono_ns) const;
+  [[nodiscard]] ClockReport clock_report(int truck, std::int64_t now_mono_ns) const;
 
  private:
   struct Impl;

@@ -20,6 +20,10 @@ struct WireState {
   std::uint8_t mode = 0;
   std::uint32_t faults = 0;
   std::uint32_t mission_seq = 0;    // the station's mission being driven (0: the configured path)
+  // Receive side, not on the wire: the truck whose partition ("convoy-<id>.truck-<k>") the
+  // sample came through, 0 where that is not known (observers read all partitions at once).
+  // With DDS Security only truck k's identity may write there.
+  std::uint8_t heard_in = 0;
 };
 
 enum class Reject : std::uint8_t {
@@ -41,6 +45,8 @@ enum class Reject : std::uint8_t {
   kSequenceJump,   // the sequence number ran ahead of what the sample times allow
   kRestartTooSoon, // a second "restart" (smaller sequence number) within restart_min_interval_s
   kRateLimit,      // more samples from this truck than max_rate_hz allows
+  kWrongPartition, // a sample for truck k in another truck's partition (that truck's identity speaking for k)
+  kClockUnknown,   // the sender's clock offset is not known well enough to age the sample (clock_sync.hpp)
   kCount
 };
 inline constexpr std::size_t kRejectReasons = static_cast<std::size_t>(Reject::kCount);
@@ -52,7 +58,9 @@ struct Plausibility {
   double max_steer = 0.8;       // [rad]
   double jump_margin_m = 0.5;   // allowed beyond max_speed * elapsed [m]
   double max_age_s = 1.0;       // [s]
-  double max_future_s = 0.2;    // [s] clock offset tolerated between trucks
+  // [s] how far ahead of our clock a sample may seem: the offset estimate's bound
+  // (ClockLimits::max_error_s, 0.01 s) twice over. Ages no longer depend on wall clocks.
+  double max_future_s = 0.02;
   // A truck publishes once per control period (50 Hz): twice that is its most.
   double max_rate_hz = 100.0;        // [1/s] samples taken from one truck, on average...
   double rate_burst = 10.0;          // ...with this many at once
@@ -85,9 +93,13 @@ class NeighbourTable {
   NeighbourTable(int self_index, int convoy_size, std::uint32_t convoy_id, const Plausibility& p = {});
 
   enum class Verdict : std::uint8_t { kAccepted, kRejected, kNotNeighbour };
-  // Offers one sample that arrived at recv_mono_ns (CLOCK_MONOTONIC) while our
-  // CLOCK_REALTIME read now_real_ns. On rejection `why` says why.
-  Verdict offer(const WireState& m, std::int64_t recv_mono_ns, std::int64_t now_real_ns, Reject* why = nullptr);
+  // Offers one sample that arrived at recv_mono_ns (CLOCK_MONOTONIC); `now_sender_ns` is
+  // that instant on the sender's clock (the one its sample times are in: recv_mono_ns plus
+  // the estimated offset). `clock_known` false: the offset is not known well enough, and a
+  // sample that passes the checks of who sent it is rejected as kClockUnknown rather than
+  // aged on a guess. On rejection `why` says why.
+  Verdict offer(const WireState& m, std::int64_t recv_mono_ns, std::int64_t now_sender_ns, Reject* why = nullptr,
+                bool clock_known = true);
 
   [[nodiscard]] const NeighbourSlot& lead() const { return slots_[0]; }
   [[nodiscard]] const NeighbourSlot& follow() const { return slots_[1]; }

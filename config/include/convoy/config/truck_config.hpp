@@ -22,6 +22,11 @@ struct RuntimeParams {
   double stop_decel = 3.0;         // controlled stop deceleration [m/s^2]
   double shutdown_stop_s = 0.2;    // on SIGINT/SIGTERM, stop commands are sent this long [s]
   int dds_receive_priority = 55;   // SCHED_FIFO priority of Cyclone's receive thread; 0: SCHED_OTHER
+  // Neighbour clocks (comms/clock_sync.hpp): a neighbour whose offset is known less well
+  // than clock_max_error_s, or that moved by clock_jump_s, is not heard until it is again.
+  double clock_max_rtt_s = 0.05;    // a clock exchange with a longer round trip is not used [s]
+  double clock_max_error_s = 0.01;  // the offset's bound above this: not usable [s]
+  double clock_jump_s = 0.02;       // an exchange this far from the estimate: the clock moved [s]
 };
 
 // The VESC motor controller, the drive train and the steering servo (config/truck.yaml,

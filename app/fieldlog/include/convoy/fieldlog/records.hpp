@@ -22,7 +22,7 @@ inline constexpr int kPlanStates = 10;
 // The tasks of convoyd's schedule, in TaskId order (app/convoyd/schedule.hpp checks it).
 inline constexpr int kLogTasks = 8;
 // comms::Reject's reasons (comms/neighbour_table.hpp checks it).
-inline constexpr int kLogRejectReasons = 17;
+inline constexpr int kLogRejectReasons = 19;
 
 // A neighbour as the control task handed it to the truck this period (stack::NeighbourInput).
 struct NeighbourIn {
