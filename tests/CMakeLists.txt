@@ -90,7 +90,7 @@ set_tests_properties(cli.sim_path_too_long PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "long_path_scenario.yaml:5: key 'path': the path needs 40001 points at 0.25 m \\(about 10000 m\\), more than a path holds \\(4096 points, 1023.75 m\\)[^\n]*
 exit-2")
 # The station names each bad line and counts it; the truck would refuse those paths too.
-add_test(NAME cli.station_bad_lines COMMAND sh -c "printf 'speed 5 junk\\nwaypoints 0,0 0,0\\nwaypoints 0,0 5000,0 5000,100\\n' | $<TARGET_FILE:convoy-station> --duration 1 --domain 78 --dds-config ${PROJECT_SOURCE_DIR}/config/dds/loopback.xml --json 2>&1")
+add_test(NAME cli.station_bad_lines COMMAND sh -c "printf 'speed 5 junk\\nwaypoints 0,0 0,0\\nwaypoints 0,0 5000,0 5000,100\\n' | $<TARGET_FILE:convoy-station> --no-security --duration 1 --domain 78 --dds-config ${PROJECT_SOURCE_DIR}/config/dds/loopback.xml --json 2>&1")
 set_tests_properties(cli.station_bad_lines PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "speed: expected one number in \\[0, 12\\] m/s
 convoy-station: waypoints: the path waypoints 1 and 2 \\(counted from 1\\) are 0 m apart[^\n]*
@@ -180,6 +180,8 @@ target_compile_definitions(test_convoyd PRIVATE CONVOYD_PATH="$<TARGET_FILE:conv
                            CONVOY_LOG_PATH="$<TARGET_FILE:convoy-log>"
                            PHANTOM_TRUCK_PATH="$<TARGET_FILE:phantom_truck>" CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 add_dependencies(test_convoyd convoyd convoy-can convoy-log phantom_truck)
+target_include_directories(test_convoyd PRIVATE support)
+target_compile_definitions(test_convoyd PRIVATE CONVOY_KEYS_PATH="${PROJECT_SOURCE_DIR}/toolchain/convoy-keys")
 # Registered from the source at configure time, not discovered: the process tests carry
 # two labels (cli, fault), and gtest_discover_tests splits a list-valued LABELS into
 # separate properties whatever the escaping.
@@ -249,8 +251,11 @@ add_executable(test_launch integration/test_launch.cpp)
 target_link_libraries(test_launch PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json convoy::fieldlog convoy_warnings)
 target_compile_definitions(test_launch PRIVATE CONVOY_LAUNCH_PATH="$<TARGET_FILE:convoy-launch>"
                            CONVOY_STATION_PATH="$<TARGET_FILE:convoy-station>" CONVOYD_PATH="$<TARGET_FILE:convoyd>"
-                           CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config" CLOCK_SHIFT_LIBRARY="$<TARGET_FILE:clock_shift>")
-add_dependencies(test_launch convoy-launch convoy-station convoyd clock_shift)
+                           CONVOY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config" CLOCK_SHIFT_LIBRARY="$<TARGET_FILE:clock_shift>"
+                           PHANTOM_TRUCK_PATH="$<TARGET_FILE:phantom_truck>"
+                           CONVOY_KEYS_PATH="${PROJECT_SOURCE_DIR}/toolchain/convoy-keys")
+target_include_directories(test_launch PRIVATE support)
+add_dependencies(test_launch convoy-launch convoy-station convoyd clock_shift phantom_truck)
 # Under a sanitizer a truck's control period costs several times more (ASan at -O0: an
 # iLQR step of N = 40 took 10.9 ms of the 20 ms period, so three trucks wanted 1.6 of
 # this machine's 2 CPUs and the stall guard rightly latched SAFE_STOP). The launch tests

@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "convoy/comms/cloud_link.hpp"
+#include "test_keys.hpp"
 #include "convoy/fieldlog/log_file.hpp"
 
 namespace {
@@ -61,8 +62,31 @@ struct RunOptions {
   std::function<void(pid_t)> after_start;  // called with convoyd's pid, before waiting for it
 };
 
+// The value after `flag` in args, or `otherwise`.
+std::string arg_of(const std::vector<std::string>& args, const std::string& flag, const std::string& otherwise) {
+  for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == flag) return args[i + 1];
+  }
+  return otherwise;
+}
+
+// Every run with the DDS link runs with DDS Security, as a truck does: throw-away keys
+// for its convoy id, unless the test chose (--security, --no-security, --comms off).
+void add_security(std::vector<std::string>& args) {
+  for (const auto& a : args) {
+    if (a == "--security" || a == "--no-security" || a == "off") return;
+  }
+  const std::string id = arg_of(args, "--convoy-id", "1");
+  const int truck = std::stoi(arg_of(args, "--truck", "1"));
+  const int size = std::max({2, truck, std::stoi(arg_of(args, "--convoy-size", "1"))});
+  const std::string dir = convoy::test::make_keys(tmp("keys-" + id), std::stoull(id), size);
+  if (dir.empty()) ADD_FAILURE() << "convoy-keys failed for convoy " << id;
+  args.insert(args.end(), {"--security", dir + "/truck-" + std::to_string(truck)});
+}
+
 Result run_convoyd(std::vector<std::string> args, const RunOptions& opt = {}) {
   const std::string out = tmp("stdout"), err = tmp("stderr");
+  add_security(args);
   args.insert(args.begin(), CONVOYD_PATH);
   args.insert(args.begin(), opt.wrapper.begin(), opt.wrapper.end());
   // The shell sets SIG_IGN, as for a job it starts in the background, and execs convoyd.
@@ -626,13 +650,18 @@ nlohmann::json run_with_phantom(const std::string& name, bool perception_on) {
   const std::string json = tmp(name + ".json");
   const std::string cfg = perception_on ? kConfigDir + "/truck.yaml"
                                         : edited_truck_file(name + ".yaml", "  enabled: 1 ", "  enabled: 0 ");
+  // The phantom holds truck 2's credentials (a truck that lies): DDS Security lets it in,
+  // and only the LiDAR can tell.
+  const std::string keys = convoy::test::make_keys(tmp("keys-" + id), std::stoull(id), 2);
+  EXPECT_FALSE(keys.empty());
   const pid_t phantom = fork();
   if (phantom == 0) {
     const int devnull = open("/dev/null", O_WRONLY);
     dup2(devnull, 1);
     std::vector<std::string> args = {PHANTOM_TRUCK_PATH, "--domain", domain, "--dds-config",
                                      kConfigDir + "/dds/loopback.xml", "--convoy-id", id, "--truck", "2",
-                                     "--convoy-size", "2", "--behind", "3", "--duration", "7.5"};
+                                     "--convoy-size", "2", "--behind", "3", "--duration", "7.5",
+                                     "--security", keys + "/truck-2"};
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -26,6 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include "convoy/fieldlog/log_file.hpp"
+#include "test_keys.hpp"
 
 namespace {
 
@@ -450,9 +452,14 @@ namespace {
 // Two processes configured as the same truck: each hears the other in its own partition
 // and rejects it by reason, rather than taking it for a neighbour.
 TEST(Launch, TwoTrucksWithOneIndexRejectEachOtherAsOwnIndex) {
+  // Both hold truck 2's credentials (a copied key, or one truck configured twice): DDS
+  // Security cannot tell them apart, the table can.
+  const std::string keys =
+      convoy::test::make_keys("/tmp/convoy_dup_keys_" + std::to_string(getpid()), static_cast<std::uint64_t>(getpid()), 3);
+  ASSERT_FALSE(keys.empty());
   const std::string common = " --hal mock --truck 2 --convoy-size 3 --domain 64 --convoy-id " +
-                             std::to_string(getpid()) + " --dds-config " + std::string(CONVOY_CONFIG_DIR) +
-                             "/dds/loopback.xml --profile 3 --profile-json ";
+                             std::to_string(getpid()) + " --security " + keys + "/truck-2 --dds-config " +
+                             std::string(CONVOY_CONFIG_DIR) + "/dds/loopback.xml --profile 3 --profile-json ";
   const std::string a = "/tmp/convoy_dup_a_" + std::to_string(getpid()) + ".json";
   const std::string b = "/tmp/convoy_dup_b_" + std::to_string(getpid()) + ".json";
   const std::string cmd = "(" + std::string(CONVOYD_PATH) + common + a + " & " + std::string(CONVOYD_PATH) + common +
@@ -516,10 +523,14 @@ std::pair<std::string, nlohmann::json> station_run() {
   // A convoy id of this test's own: another checkout's suite running the same test at
   // the same time on this host (same domain) must not be heard.
   const std::string common = " --domain 63 --convoy-id " + std::to_string(100000 + getpid()) + " --dds-config " + dds;
+  const std::string keys = convoy::test::make_keys("/tmp/convoy_station_keys_" + std::to_string(getpid()),
+                                                   static_cast<std::uint64_t>(100000 + getpid()), 2);
+  EXPECT_FALSE(keys.empty());
   const std::string truck = std::string(CONVOYD_PATH) + " --hal mock --config " + kTruckConfig + " --profile 11 --profile-json " + json + common +
-                            " > /dev/null 2>&1 &";
+                            " --security " + keys + "/truck-1 > /dev/null 2>&1 &";
   EXPECT_EQ(std::system(truck.c_str()), 0);
-  std::FILE* st = popen((std::string(CONVOY_STATION_PATH) + " --speed 2 --duration 8 --json" + common + " > " + out +
+  std::FILE* st = popen((std::string(CONVOY_STATION_PATH) + " --speed 2 --duration 8 --json" + common + " --security " +
+                         keys + "/station > " + out +
                          " 2>&1")
                             .c_str(),
                         "w");
@@ -558,11 +569,16 @@ TEST(Station, HearsATruckOnALongerControlPeriod) {
   std::ofstream(dir + "/truck.yaml") << slurp(std::string(CONVOY_CONFIG_DIR) + "/truck.yaml");
   const std::string common = " --domain 65 --convoy-id " + std::to_string(getpid() % 100000 + 7) + " --dds-config " +
                              std::string(CONVOY_CONFIG_DIR) + "/dds/loopback.xml";
+  const std::string keys = convoy::test::make_keys(dir + "/keys", static_cast<std::uint64_t>(getpid() % 100000 + 7), 2);
+  ASSERT_FALSE(keys.empty());
   ASSERT_EQ(std::system((std::string(CONVOYD_PATH) + " --hal mock --config " + dir + "/truck.yaml --profile 6" + common +
-                         " > /dev/null 2>&1 &")
+                         " --security " + keys + "/truck-1 > /dev/null 2>&1 &")
                             .c_str()),
             0);
-  std::FILE* st = popen((std::string(CONVOY_STATION_PATH) + " --speed 2 --duration 4 --json" + common + " < /dev/null 2>&1").c_str(), "r");
+  std::FILE* st = popen((std::string(CONVOY_STATION_PATH) + " --speed 2 --duration 4 --json" + common + " --security " +
+                         keys + "/station < /dev/null 2>&1")
+                            .c_str(),
+                        "r");
   ASSERT_NE(st, nullptr);
   std::string text;
   char buf[4096];
@@ -615,3 +631,134 @@ TEST(Station, CommandsReachTruckOneAndSilenceStopsIt) {
 }
 
 }  // namespace
+
+// One truck's wall clock off (tests/support/clock_shift.c preloaded into truck 2), from
+// the start or stepped during the run. Ages come from each neighbour's clock as the clock
+// exchange estimates it, never from two wall clocks: the shift is reported and moves
+// nothing. A wall clock 0.3 s ahead used to cut the gap from 3.55 m to 1.85 m.
+void expect_wall_clock_moves_nothing(const std::string& shift, double wall_offset_s, double start_offset_s) {
+  std::string args = "--trucks 2 --duration 12 --truck-env 2:LD_PRELOAD=" + std::string(CLOCK_SHIFT_LIBRARY) +
+                     " --truck-env 2:CONVOY_CLOCK_SHIFT=" + shift;
+#ifdef CONVOY_SANITIZER_BUILD
+  args += " --truck-env 2:ASAN_OPTIONS=verify_asan_link_order=0";
+#endif
+  std::array<nlohmann::json, 3> truck;
+  const auto r = launch(args, [&](const std::string& dir) {
+    for (int t = 1; t <= 2; ++t) truck[static_cast<std::size_t>(t)] = nlohmann::json::parse(slurp(dir + "/truck" + std::to_string(t) + ".json"), nullptr, false);
+  });
+  ASSERT_TRUE(r.is_object());
+  expect_clean(r);
+  EXPECT_EQ(r["collisions"], 0);
+  ASSERT_TRUE(r["min_gap_m"].is_number());
+  EXPECT_GT(r["min_gap_m"].get<double>(), 0.5);
+  // No sample refused for its time: only the first few, before the clock was known.
+  for (const auto& [reason, n] : r["rejected"].items()) {
+    if (reason == "clock_unknown") {
+      EXPECT_LE(n.get<int>(), 60) << "start-up took long";
+    } else {
+      EXPECT_EQ(n, 0) << reason;
+    }
+  }
+  // No neighbour lost on a time-out, no stop but the one at the end.
+  for (const auto& m : r["mode_changes"]) EXPECT_NE(m["to"], "DEGRADED") << m.dump();
+  EXPECT_EQ(unasked_stop(r, 0), "");
+  for (int t = 1; t <= 2; ++t) {
+    const auto& j = truck[static_cast<std::size_t>(t)];
+    ASSERT_TRUE(j.is_object()) << "truck " << t;
+    ASSERT_EQ(j["neighbours"].size(), 1u);
+    const auto& c = j["neighbours"][0]["clock"];
+    const double sign = t == 1 ? 1.0 : -1.0;  // truck 1 sees truck 2's clock ahead; truck 2 sees truck 1's behind
+    EXPECT_EQ(c["state"], "synced") << c.dump();
+    // The offset bound: at 8 m/s, 12.5 ms of age is the 0.1 m a gap may move.
+    EXPECT_LT(c["error_s"].get<double>(), 0.0125) << c.dump();
+    EXPECT_NEAR(c["wall_offset_s"].get<double>(), sign * wall_offset_s, 0.05) << c.dump();
+    EXPECT_NEAR(c["offset_s"].get<double>(), sign * start_offset_s, 0.05) << c.dump();
+    // Latency on the sender's clock: a wall-clock error would add the whole shift.
+    EXPECT_LT(j["link_latency_us"]["p50"].get<double>(), 12'500.0) << j["link_latency_us"].dump();
+    EXPECT_GT(j["neighbours"][0]["accepted"].get<int>(), 300);
+  }
+}
+
+TEST(Launch, WallClock300msAheadFromTheStartMovesNoGap) { expect_wall_clock_moves_nothing("0.3", 0.3, 0.3); }
+TEST(Launch, WallClock10sBehindFromTheStartMovesNoGap) { expect_wall_clock_moves_nothing("-10", -10.0, -10.0); }
+// Stepped during the run (as NTP or an operator would): the sample times, on the wire
+// clock (the wall clock at start plus the monotonic time since), do not follow.
+TEST(Launch, WallClockStepped300msBackDuringTheRunMovesNoGap) { expect_wall_clock_moves_nothing("-0.3@6", -0.3, 0.0); }
+TEST(Launch, WallClockStepped10sAheadDuringTheRunMovesNoGap) { expect_wall_clock_moves_nothing("10@6", 10.0, 0.0); }
+
+// DDS Security against a separate participant on the same host and domain, as the
+// security issue's attacks were made (tests/support/phantom_truck.cpp): trucks 1 and 2 of
+// a three-truck convoy run; truck 3's credentials are the attacker's.
+//   A  an outsider without credentials publishes states for truck 2;
+//   B  truck 3's identity tries to publish in truck 2's partition;
+//   C  truck 3's identity publishes, in its own partition, states that claim truck 2;
+//   D  truck 3's identity tries to command the leader;
+//   E  an outsider commands the leader (10 m/s, full steer).
+TEST(Security, NeitherOutsidersNorAnotherTruckSpeakForATruckOrCommandTheLeader) {
+  const std::string tag = std::to_string(getpid());
+  const std::string dir = "/tmp/convoy_security_test_" + tag;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::uint64_t id = 300000 + static_cast<std::uint64_t>(getpid());
+  const std::string keys = convoy::test::make_keys(dir + "/keys", id, 3);
+  ASSERT_FALSE(keys.empty());
+  const std::string dds = " --domain 67 --convoy-id " + std::to_string(id) + " --dds-config " +
+                          std::string(CONVOY_CONFIG_DIR) + "/dds/loopback.xml";
+  const auto truck = [&](int k) {
+    return std::string(CONVOYD_PATH) + " --hal mock --config " + kTruckConfig + " --truck " + std::to_string(k) +
+           " --convoy-size 3 --profile 9 --profile-json " + dir + "/truck" + std::to_string(k) + ".json --security " +
+           keys + "/truck-" + std::to_string(k) + dds + " > " + dir + "/truck" + std::to_string(k) + ".out 2>&1";
+  };
+  const auto phantom = [&](const std::string& name, const std::string& how) {
+    return std::string(PHANTOM_TRUCK_PATH) + dds + " --convoy-size 3 --duration 6 " + how + " > " + dir + "/" + name +
+           ".out 2>&1; echo $? > " + dir + "/" + name + ".rc";
+  };
+  const std::string three = " --security " + keys + "/truck-3";
+  const std::string cmd = "(" + truck(1) + " & " + truck(2) + " & sleep 1; (" + phantom("a", "--truck 2") + ") & (" +
+                          phantom("c", "--truck 3 --claim 2" + three) + ") & (" + phantom("e", "--truck 1 --command") +
+                          ") & " + phantom("b", "--truck 2" + three) + "; " + phantom("d", "--truck 1 --command" + three) +
+                          "; wait)";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const auto rc = [&](const std::string& n) { return std::stoi(slurp(dir + "/" + n + ".rc")); };
+  const auto out = [&](const std::string& n) { return slurp(dir + "/" + n + ".out"); };
+  // B and D: access control refuses the writers where they are made.
+  EXPECT_EQ(rc("b"), 2) << out("b");
+  EXPECT_NE(out("b").find("Not Allowed By Security"), std::string::npos) << out("b");
+  EXPECT_EQ(rc("d"), 2) << out("d");
+  EXPECT_NE(out("d").find("Not Allowed By Security"), std::string::npos) << out("d");
+  // A, C, E published. The outsider A heard no truck (no handshake, no match; E, the
+  // other outsider, publishes no states).
+  for (const char* n : {"a", "c", "e"}) {
+    EXPECT_EQ(rc(n), 0) << n << ": " << out(n);
+    const auto j = nlohmann::json::parse(out(n).substr(out(n).rfind('{')), nullptr, false);
+    ASSERT_TRUE(j.is_object()) << n << ": " << out(n);
+    EXPECT_GT(j["published"].get<int>(), 100) << n;
+    if (std::string(n) == "a") {
+      EXPECT_EQ(j["heard"], 0) << n;
+    }
+  }
+  const auto t1 = nlohmann::json::parse(slurp(dir + "/truck1.json"), nullptr, false);
+  const auto t2 = nlohmann::json::parse(slurp(dir + "/truck2.json"), nullptr, false);
+  ASSERT_TRUE(t1.is_object() && t2.is_object()) << out("truck1") << out("truck2");
+  // Truck 1 took truck 2's states and nothing else: not one sample out of order, jumped
+  // or restarted, as the outsider's would have been beside the real truck 2's.
+  for (const auto& [reason, n] : t1["rejected"].items()) {
+    if (reason != "clock_unknown") {
+      EXPECT_EQ(n, 0) << "truck 1: " << reason;
+    }
+  }
+  EXPECT_GT(t1["neighbours"][0]["accepted"].get<int>(), 300);
+  EXPECT_EQ(t1["neighbours"][0]["restarts"], 0);
+  // No command reached truck 1: none refused, none taken (the scenario's speed stands).
+  EXPECT_EQ(t1["leader_commands_rejected"], 0);
+  EXPECT_LT(t1["target_speed_max"].get<double>(), 10.0);
+  // C reached truck 2 through truck 3's partition and was refused for it; nobody spoke
+  // for truck 1 or 2 in their own partitions.
+  EXPECT_GT(t2["rejected"]["wrong_partition"].get<int>(), 100) << t2["rejected"].dump();
+  EXPECT_EQ(t1["impostor_samples"], 0);
+  EXPECT_EQ(t2["impostor_samples"], 0);
+  for (const auto& j : {t1, t2}) {
+    for (const auto& m : j["mode_changes"]) EXPECT_NE(m["reason"], "impostor") << m.dump();
+  }
+  std::filesystem::remove_all(dir);
+}
