@@ -258,7 +258,7 @@ class Station {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::uint32_t convoy_id = 1, domain = 0;
+  std::uint32_t convoy_id = 1, domain = 42;  // convoyd's default domain
   std::string dds_config;
   double speed = 0.0, duration = 0.0;
   bool json = false;

@@ -197,6 +197,13 @@ void open_link(const Options& o, Setup& su) {
   if (!o.no_security) {
     lc.security_dir = o.security_dir.empty() ? "/etc/convoy/dds/truck-" + std::to_string(rp.truck_index) : o.security_dir;
     if (const std::string why = comms::security_dir_problem(lc.security_dir); !why.empty()) throw StartupError{why};
+    // Cyclone secures a domain for the whole process: the ROS 2 side (the estimator's
+    // odometry, the masked cloud), unsecured for ROS 2 nodes, needs a domain of its own.
+    if (static_cast<int>(o.domain) == su.cfg.devices.odometry_domain) {
+      throw StartupError{"--domain " + std::to_string(o.domain) + " is also " + su.cfg.source +
+                         ": devices.odometry_domain, the ROS 2 side's (estimator, masked cloud): with DDS Security "
+                         "the convoy needs a DDS domain of its own (convoyd's default is 42)"};
+    }
   }
   su.dds_security_dir = lc.security_dir;
   su.dds_config_uri = lc.config_uri;

@@ -26,7 +26,7 @@ struct Options {
   int truck = 0;                 // > 0 overrides truck.index
   int convoy_size = 0;           // > 0 overrides truck.convoy_size
   std::uint32_t convoy_id = 1;
-  std::uint32_t domain = 0;
+  std::uint32_t domain = 42;     // the convoy's DDS domain, apart from the ROS 2 side's (devices.odometry_domain, 0)
   std::string dds_config;        // Cyclone XML file; empty = Cyclone's defaults
   std::string comms = "dds";     // dds | off
   // DDS Security: this truck's identity directory (toolchain/convoy-keys makes one per

@@ -79,7 +79,7 @@ void add_security(std::vector<std::string>& args) {
   const std::string id = arg_of(args, "--convoy-id", "1");
   const int truck = std::stoi(arg_of(args, "--truck", "1"));
   const int size = std::max({2, truck, std::stoi(arg_of(args, "--convoy-size", "1"))});
-  const std::string dir = convoy::test::make_keys(tmp("keys-" + id), std::stoull(id), size);
+  const std::string dir = convoy::test::keys_for(tmp("keys-" + id), std::stoull(id), size);
   if (dir.empty()) ADD_FAILURE() << "convoy-keys failed for convoy " << id;
   args.insert(args.end(), {"--security", dir + "/truck-" + std::to_string(truck)});
 }
@@ -617,8 +617,10 @@ TEST(ConvoydPerception, TheMaskedCloudReachesARos2SubscriberAsPointCloud2) {
   });
   const std::int64_t before_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                                      std::chrono::system_clock::now().time_since_epoch()).count();
+  // The convoy on a domain of its own: DDS Security secures a domain for the whole process.
+  const std::string convoy_domain = std::to_string(std::stoi(domain) + 1);
   const Result r = run_convoyd({"--config", cfg, "--hal", "mock", "--profile", "3", "--dds-config",
-                                kConfigDir + "/dds/loopback.xml", "--domain", domain, "--convoy-id",
+                                kConfigDir + "/dds/loopback.xml", "--domain", convoy_domain, "--convoy-id",
                                 std::to_string(getpid())});
   done = true;
   taker.join();
@@ -698,10 +700,12 @@ const nlohmann::json* first_reason(const nlohmann::json& j, const std::string& r
 
 TEST(ConvoydPerception, APhantomFollowerThatPassesEveryMessageCheckIsCaughtByTheLidar) {
   const auto j = run_with_phantom("phantom_on", true);
-  // The phantom's messages were all taken: nothing in them is wrong.
+  // The phantom's messages were all taken: nothing in them is wrong (but the first
+  // few, before its clock was known).
   int rejected = 0;
-  for (const auto& [reason, n] : j["rejected"].items()) rejected += n.get<int>();
+  for (const auto& [reason, n] : j["rejected"].items()) rejected += reason == "clock_unknown" ? 0 : n.get<int>();
   EXPECT_EQ(rejected, 0) << j["rejected"].dump();
+  EXPECT_LE(j["rejected"]["clock_unknown"].get<int>(), 60) << "start-up took long";
   const auto* convoy = first_mode_change(j, "CONVOY");
   const auto* degraded = first_reason(j, "follower_untrusted");
   ASSERT_NE(convoy, nullptr) << j["mode_changes"].dump();  // the phantom was heard: it looked real

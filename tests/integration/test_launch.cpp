@@ -150,9 +150,11 @@ TEST(Launch, ThreeTrucksOnTheInfinityLoopFor30sWithoutCollision) {
   ASSERT_TRUE(r["em2_mean"].is_number());
   EXPECT_LT(r["em2_mean"].get<double>(), 1.0);  // holding the gap, start-up included
   for (int t = 1; t <= 3; ++t) EXPECT_NE(first_change(r, t, "CONVOY", 0.0), nullptr) << "truck " << t;
+  // Nothing refused but the first samples, before a neighbour's clock was known.
   int rejected = 0;
-  for (const auto& [reason, n] : r["rejected"].items()) rejected += n.get<int>();
+  for (const auto& [reason, n] : r["rejected"].items()) rejected += reason == "clock_unknown" ? 0 : n.get<int>();
   EXPECT_EQ(rejected, 0) << r["rejected"].dump();
+  EXPECT_LE(r["rejected"]["clock_unknown"].get<int>(), 60) << "start-up took long";
   for (const auto& t : r["per_truck"]) {
     // Where SCHED_FIFO is granted (control got it), Cyclone's receive thread runs at the
     // configured priority too; where not, both fell back.

@@ -16,4 +16,11 @@ inline std::string make_keys(const std::string& dir, std::uint64_t convoy_id, in
   return std::system(cmd.c_str()) == 0 && std::filesystem::exists(dir + "/truck-1/key.pem") ? dir : std::string();
 }
 
+// The keys in DIR when they are there for this many trucks (made by this test for this
+// convoy id), else new ones: two participants of one test must share one pair of CAs.
+inline std::string keys_for(const std::string& dir, std::uint64_t convoy_id, int trucks) {
+  if (std::filesystem::exists(dir + "/truck-" + std::to_string(trucks) + "/key.pem")) return dir;
+  return make_keys(dir, convoy_id, trucks);
+}
+
 }  // namespace convoy::test
