@@ -244,3 +244,78 @@ TEST_F(Attack, ANormalStreamNeverHitsTheRateLimit) {
 }
 
 }  // namespace
+
+// --- the security issue's attacks that the clock exchange and the partitions answer ----
+
+namespace {
+
+class Partition : public ::testing::Test {
+ protected:
+  NeighbourTable table{2, 3, 7};
+};
+
+// A sample dated 0.2 s ahead (forged: a wall clock cannot be trusted) was taken, and the
+// real truck's next samples, older than it, were then refused as out_of_order. With ages
+// on the sender's estimated clock the bound is 20 ms: the forgery is refused and the real
+// stream goes on.
+TEST_F(Attack, AFutureDatedForgeryNoLongerPushesOutTheRealTruck) {
+  stream(1, 5);
+  WireState forged = lead_at(6);
+  forged.sample_time_ns += 200 * kMs;
+  Reject why{};
+  EXPECT_EQ(offer(forged, arrival(lead_at(6)), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kFuture);
+  stream(6, 10);
+  EXPECT_EQ(table.rejected(Reject::kOutOfOrder), 0u);
+  // Within the bound (the clock estimate's error, twice over): taken.
+  WireState early = lead_at(11);
+  early.sample_time_ns += 15 * kMs;
+  EXPECT_EQ(offer(early, early.sample_time_ns - 15 * kMs), Verdict::kAccepted);
+}
+
+TEST_F(Partition, ASampleForTruckKFromAnotherTrucksPartitionIsRefused) {
+  WireState m = lead_at(1);
+  m.heard_in = 3;  // truck 3's identity, speaking for truck 1
+  Reject why{};
+  EXPECT_EQ(table.offer(m, arrival(m), arrival(m), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kWrongPartition);
+  // Even claiming our own index: that is truck 3 lying, not an impostor with our key.
+  m.truck = 2;
+  EXPECT_EQ(table.offer(m, arrival(m), arrival(m), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kWrongPartition);
+  EXPECT_EQ(table.rejected(Reject::kOwnIndex), 0u);
+  // Through its own partition (or unknown, as observers read): as before.
+  m = lead_at(1);
+  m.heard_in = 1;
+  EXPECT_EQ(table.offer(m, arrival(m), arrival(m)), Verdict::kAccepted);
+  m = lead_at(2);
+  m.heard_in = 0;
+  EXPECT_EQ(table.offer(m, arrival(m), arrival(m)), Verdict::kAccepted);
+  EXPECT_EQ(table.rejected(Reject::kWrongPartition), 2u);
+}
+
+TEST_F(Partition, NoSampleIsAgedOnAnUnknownClock) {
+  WireState m = lead_at(1);
+  Reject why{};
+  EXPECT_EQ(table.offer(m, arrival(m), arrival(m), &why, false), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kClockUnknown);
+  EXPECT_FALSE(table.lead().valid);
+  // Who sent it is checked first: a foreign convoy or our own index stays that.
+  m.truck = 2;
+  EXPECT_EQ(table.offer(m, arrival(m), arrival(m), &why, false), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kOwnIndex);
+  m = lead_at(2);
+  EXPECT_EQ(table.offer(m, arrival(m), arrival(m), &why, true), Verdict::kAccepted);
+}
+
+// A wall clock stepped on the receiver or the sender moves nothing: the sample's age is
+// on the sender's clock, our receive time there by the estimated offset.
+TEST(FromWire, TheAgeComesFromTheSendersClockNotOurs) {
+  WireState m = lead_at(1);
+  const std::int64_t offset = 10'000'000 * kMs;  // its wire clock runs 10 000 s ahead of our monotonic clock
+  const std::int64_t recv_mono = m.sample_time_ns - offset + 30 * kMs;
+  const auto r = convoy::convoyd::from_wire(m, 12.0, recv_mono + offset);
+  EXPECT_NEAR(r.t_sample, 12.0 - 0.030, 1e-9);
+}
+
+}  // namespace
