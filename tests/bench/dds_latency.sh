@@ -16,6 +16,8 @@
 #     the same clock, the quantity convoyd measures, with a middle truck's fan-out of two
 #     readers (the second one reached waits for the first send); in a domain of its own,
 #     as ddsperf requires every ddsperf in a domain to match all its endpoints.
+# Then DDS Security's cost: convoy-launch alone twice more, with its throw-away keys (the
+# default: authenticated, access-controlled, encrypted) and with --no-security.
 # Results in out/dds-latency/.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -82,3 +84,21 @@ ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else
   echo "(ddsperf: median of its per-second p50, largest per-second p99; receive thread:" \
        "$(jq -r '.dds_receive_thread' "$out"/launch/truck1.json) in convoyd, SCHED_OTHER in ddsperf)"
 } | tee "$out/summary.txt"
+
+# DDS Security on and off, each run alone on the machine.
+for mode in security no-security; do
+  flag=(); [ "$mode" = no-security ] && flag=(--no-security)
+  "$launch" --trucks "$trucks" --duration "$seconds" --out "$out/launch-$mode" "${flag[@]}" > "$out/launch-$mode.txt" 2>&1 ||
+    echo "$0: convoy-launch ($mode) failed, see $out/launch-$mode.txt" >&2
+done
+{
+  echo
+  echo "DDS Security (governance: discovery, liveliness and data encrypted), each run alone [us]"
+  printf '%-36s %6s %6s %6s %8s\n' "" p50 p99 max samples
+  for mode in security no-security; do
+    for f in "$out/launch-$mode"/truck*.json; do
+      printf '%-36s %6s %6s %6s %8s\n' "$mode: $(jq -r '"truck \(.truck)"' "$f")" "$(jq -r '.link_latency_us.p50' "$f")" \
+        "$(jq -r '.link_latency_us.p99' "$f")" "$(jq -r '.link_latency_us.max | floor' "$f")" "$(jq -r '.link_latency_us.samples' "$f")"
+    done
+  done
+} | tee -a "$out/summary.txt"
