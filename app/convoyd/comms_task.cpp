@@ -214,12 +214,16 @@ void on_states(void* ctx, const comms::WireState* states, int n, std::int64_t re
   for (int k = 0; k < n; ++k) {
     const comms::WireState& m = states[k];
     comms::Reject why = comms::Reject::kCount;
-    // The sample's age on the sender's own clock, from the clock exchange: two trucks'
-    // wall clocks are never compared. An unknown clock: the table does not take it.
+    // The sample's times moved onto our monotonic clock by the clock exchange's estimate
+    // of the sender's clock: two trucks' wall clocks are never compared, and the table
+    // compares a restarted sender's samples with its earlier ones on one clock. An
+    // unknown clock: the table does not take the sample.
     const comms::ClockView clock = p.setup.link->clock(m.truck, recv_mono);
-    const std::int64_t now_sender = recv_mono + clock.offset_ns;
+    comms::WireState ours = m;
+    ours.sample_time_ns = onto_our_clock(m.sample_time_ns, clock.offset_ns);
+    ours.publish_time_ns = onto_our_clock(m.publish_time_ns, clock.offset_ns);
     const comms::NeighbourTable::Verdict verdict =
-        p.setup.table->offer(m, recv_mono, now_sender, &why, clock.usable());
+        p.setup.table->offer(ours, recv_mono, recv_mono, &why, clock.usable());
     if (verdict == comms::NeighbourTable::Verdict::kRejected && why == comms::Reject::kOwnIndex) {
       p.faults.impostor_mono_ns.store(recv_mono, std::memory_order_release);
       p.faults.impostor_samples.fetch_add(1, std::memory_order_relaxed);
@@ -234,8 +238,9 @@ void on_states(void* ctx, const comms::WireState* states, int n, std::int64_t re
       r.verdict = static_cast<std::uint8_t>(verdict);
       r.reason = verdict == comms::NeighbourTable::Verdict::kRejected ? static_cast<std::uint8_t>(why) : 255;
       const double unknown = std::numeric_limits<double>::quiet_NaN();
-      r.sample_age_s = clock.usable() ? static_cast<double>(now_sender - m.sample_time_ns) * 1e-9 : unknown;
-      r.latency_s = clock.usable() ? static_cast<double>(now_sender - m.publish_time_ns) * 1e-9 : unknown;
+      const auto secs = [&](std::int64_t at) { return (static_cast<double>(recv_mono) - static_cast<double>(at)) * 1e-9; };
+      r.sample_age_s = clock.usable() ? secs(ours.sample_time_ns) : unknown;
+      r.latency_s = clock.usable() ? secs(ours.publish_time_ns) : unknown;
       r.px = m.px;
       r.py = m.py;
       r.yaw = m.yaw;
@@ -250,8 +255,10 @@ void on_states(void* ctx, const comms::WireState* states, int n, std::int64_t re
       (void)p.ch.rx_log.try_push(r);
     }
     if (verdict != comms::NeighbourTable::Verdict::kAccepted) continue;
-    p.faults.link_latency.record(now_sender - m.publish_time_ns);
-    const stack::HeardState heard{from_wire(m, t, now_sender), recv_mono - p.t0_ns};
+    // The publish time is the sender's word alone (the table checks the sample time).
+    const double latency_s = (static_cast<double>(recv_mono) - static_cast<double>(ours.publish_time_ns)) * 1e-9;
+    if (latency_s >= 0.0 && latency_s < 10.0) p.faults.link_latency.record(static_cast<std::int64_t>(latency_s * 1e9));
+    const stack::HeardState heard{from_wire(ours, t, recv_mono), recv_mono - p.t0_ns};
     (m.truck + 1 == self ? p.ch.lead : p.ch.follow).store(heard);
   }
 }

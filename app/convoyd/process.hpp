@@ -64,13 +64,15 @@ struct Setup {
   std::unique_ptr<fieldlog::FieldLogWriter> field_log;  // the logger's MCAP (--log FILE.mcap, --log-dir); null otherwise
   [[nodiscard]] bool logging() const { return log != nullptr || field_log != nullptr; }
   bool status = false;
-  std::unique_ptr<comms::DdsLink> link;        // null with --comms off
   std::string dds_config_uri;                  // the link's Cyclone configuration, with the receive thread's scheduling
   std::string dds_security_dir;                // the DDS Security identity; empty: --no-security
   std::string dds_user_config_uri;             // the user's alone (--dds-config or CYCLONEDDS_URI): the cloud writer's
   std::string dds_receive_sched;                // what Cyclone's receive thread runs at
   std::unique_ptr<comms::NeighbourTable> table;  // the DDS receive thread's
   std::unique_ptr<ReceiveContext> receive = std::make_unique<ReceiveContext>();
+  // After the table and the receive context its listener uses: destroyed before them
+  // (deleting the link waits for a listener call in progress).
+  std::unique_ptr<comms::DdsLink> link;        // null with --comms off
   std::uint32_t convoy_id = 1;
   // Mock HAL: the other trucks' simulated truth (comms writes, the backend's world thread
   // reads it for its simulated LiDAR). Made here so its address is fixed before configure.

@@ -216,7 +216,10 @@ void open_link(const Options& o, Setup& su) {
   // running, which can be after the link is up: wait up to a second for it.
   su.dds_receive_sched = runtime::thread_sched("recv", 1'000'000'000);
   if (su.dds_receive_sched.empty()) su.dds_receive_sched = "unknown: no thread named recv";
-  su.table = std::make_unique<comms::NeighbourTable>(rp.truck_index, rp.convoy_size, o.convoy_id);
+  // A sample may seem ahead of our clock by the clock estimate's error: twice its bound.
+  comms::Plausibility plausible;
+  plausible.max_future_s = std::max(plausible.max_future_s, 2.0 * rp.clock_max_error_s);
+  su.table = std::make_unique<comms::NeighbourTable>(rp.truck_index, rp.convoy_size, o.convoy_id, plausible);
 }
 
 // The LiDAR driver and the perception pipeline. With the mock HAL the driver listens on

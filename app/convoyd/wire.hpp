@@ -3,6 +3,7 @@
 // field the IDL) and the truck's own (stack::NeighbourState) are converted.
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 
 #include "convoy/comms/neighbour_table.hpp"
 #include "convoy/stack/mode_machine.hpp"
@@ -15,6 +16,16 @@ static_assert(comms::kMaxMode == static_cast<std::uint8_t>(stack::RunMode::kPlan
               "a new RunMode: raise comms::kMaxMode");
 // NeighbourState.faults bits (stack/neighbour_state.hpp): 1 HAL fault, 2 stall guard, 4 HAL link lost.
 static_assert(comms::kKnownFaultBits == (1u | 2u | 4u), "a new fault bit: add it to comms::kKnownFaultBits");
+
+// A time on a neighbour's clock moved onto ours by the clock estimate's offset (theirs
+// minus ours), saturating: the sample time is the sender's word alone.
+[[nodiscard]] inline std::int64_t onto_our_clock(std::int64_t their_ns, std::int64_t offset_ns) {
+  std::int64_t ours = 0;
+  if (__builtin_sub_overflow(their_ns, offset_ns, &ours)) {
+    return offset_ns > 0 ? std::numeric_limits<std::int64_t>::min() : std::numeric_limits<std::int64_t>::max();
+  }
+  return ours;
+}
 
 // A received state in this truck's mission clock: t_sample = t_now - age, the age on the
 // sender's clock (`now_sender_ns`: our receive time there, by the clock estimate), never

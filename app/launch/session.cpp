@@ -219,8 +219,11 @@ TruckCommand LaunchSession::truck_command() const {
 // trucks get theirs, the launcher (leader commands, the checker's truth) the station's.
 void LaunchSession::make_keys() {
   std::string tool = CONVOY_KEYS_PATH;
-  if (const char* env = std::getenv("CONVOY_KEYS"); env && *env) tool = env;
   if (!std::filesystem::exists(tool)) tool = "convoy-keys";  // installed: on the PATH
+  if (const char* env = std::getenv("CONVOY_KEYS"); env && *env) {
+    tool = env;
+    if (access(tool.c_str(), X_OK) != 0) throw std::runtime_error("CONVOY_KEYS=" + tool + ": not an executable");
+  }
   keys_dir_ = options_.out_dir + "/keys";
   const auto quote = [](const std::string& s) {
     std::string q = "'";
@@ -235,7 +238,8 @@ void LaunchSession::make_keys() {
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
     throw std::runtime_error("cannot make this run's DDS Security keys (" + tool + ", exit " +
-                             std::to_string(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1) + "; see " + options_.out_dir +
+                             (rc == -1 ? std::string("not run") : WIFEXITED(rc) ? std::to_string(WEXITSTATUS(rc)) : std::string("killed")) +
+                             "; see " + options_.out_dir +
                              "/launch.log), or run with --no-security");
   }
 }

@@ -33,12 +33,20 @@ ClockTook ClockEstimate::add(std::int64_t t1, std::int64_t t2, std::int64_t t3, 
     return ClockTook::kSlow;
   }
   const Wide offset_w = ((Wide{t2} - t1) + (Wide{t3} - t4)) / 2;
-  if (offset_w > INT64_MAX / 2 || offset_w < INT64_MIN / 2) {  // no real pair of clocks is this far apart
+  constexpr Wide kFar = Wide{1} << 60;  // 36 years: no real pair of clocks is this far apart
+  if (offset_w > kFar || offset_w < -kFar) {
     slow_.fetch_add(1, std::memory_order_relaxed);
     return ClockTook::kSlow;
   }
   const Exchange e{static_cast<std::int64_t>(offset_w), static_cast<std::int64_t>(rtt)};
   ClockTook took = ClockTook::kUsed;
+  // After a silence the window's exchanges are old, and the clocks have drifted since
+  // (50 ppm is 30 ms in 10 min): the estimate starts again from this one.
+  if (n_ > 0 && static_cast<double>(t4 - last_used_ns_.load(std::memory_order_relaxed)) > l_.max_silence_s * kNs) {
+    n_ = 0;
+    next_ = 0;
+    outliers_in_row_ = 0;
+  }
   if (n_ >= l_.min_exchanges) {
     const double far = l_.jump_s * kNs + static_cast<double>(e.rtt_ns) / 2 +
                        static_cast<double>(error_ns_.load(std::memory_order_relaxed));

@@ -5,7 +5,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -93,6 +95,10 @@ std::string security_dir_problem(const std::string& dir) {
     if (std::string(f) == "key.pem" && (st.st_mode & 0077) != 0) {
       return path + ": the private key is readable by others (chmod 600 it)";
     }
+    if ((st.st_mode & 0022) != 0) return path + ": writable by others (the trust anchors and grants must not be)";
+  }
+  if (::stat(dir.c_str(), &st) == 0 && (st.st_mode & 0022) != 0) {
+    return dir + ": writable by others (chmod go-w it: its files are this truck's identity and trust anchors)";
   }
   return {};
 }
@@ -149,13 +155,20 @@ struct DdsLink::Impl {
     }
   }
 
+  // Cyclone serialises a reader's listener calls, not those of different readers, and
+  // without MultipleReceiveThreads=false it receives on more than one thread: the handler
+  // (one table, one log ring) is entered by one of them at a time. Not a real-time thread.
+  std::atomic_flag in_handler = ATOMIC_FLAG_INIT;
+
   static void on_data(dds_entity_t reader, void* arg) {
     auto* h = static_cast<Heard*>(arg);
     Impl* self = h->self;
     WireState batch[16];
+    while (self->in_handler.test_and_set(std::memory_order_acquire)) std::this_thread::yield();
     for (int n = self->take(reader, h->truck, batch, 16); n > 0; n = self->take(reader, h->truck, batch, 16)) {
       self->cfg.on_states(self->cfg.on_states_ctx, batch, n, mono_ns(), real_ns());
     }
+    self->in_handler.clear(std::memory_order_release);
   }
 
   int take(dds_entity_t reader, std::uint8_t heard_in, WireState* out, int max) {
@@ -202,8 +215,12 @@ struct DdsLink::Impl {
 
   void clock_message(const convoy_msg_ClockExchange& m, std::uint8_t heard_in, std::int64_t t_mono, std::int64_t t_wire,
                      std::int64_t t_real) {
-    if (m.convoy_id != cfg.convoy_id || m.from != heard_in || m.from == 0 || m.from > kMaxTrucks ||
-        m.to != static_cast<std::uint8_t>(cfg.self)) {
+    if (m.to != static_cast<std::uint8_t>(cfg.self)) {
+      // Between two other trucks (k-1 asking k-2): not ours, not an attack.
+      events.clock_ignored.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    if (m.convoy_id != cfg.convoy_id || m.from != heard_in || m.from == 0 || m.from > kMaxTrucks) {
       events.clock_rejected.fetch_add(1, std::memory_order_relaxed);
       return;
     }
@@ -235,8 +252,10 @@ struct DdsLink::Impl {
     }
     const ClockTook took = clocks[m.from].add(m.t1_ns, m.t2_ns, m.t3_ns, t_mono);
     if (took != ClockTook::kSlow) {
+      // add() has shown 0 <= t3 - t2 <= t4 - t1; t3_real is the sender's word alone.
       const std::int64_t rtt = (t_mono - m.t1_ns) - (m.t3_ns - m.t2_ns);
-      wall_offset_ns[m.from].store(m.t3_real_ns + rtt / 2 - t_real, std::memory_order_relaxed);
+      const double wall = static_cast<double>(m.t3_real_ns) - static_cast<double>(t_real) + static_cast<double>(rtt / 2);
+      wall_offset_ns[m.from].store(std::abs(wall) < 9e18 ? static_cast<std::int64_t>(wall) : 0, std::memory_order_relaxed);
       wall_offset_known[m.from].store(true, std::memory_order_release);
     }
   }
@@ -391,8 +410,6 @@ bool DdsLink::publish(const WireState& s) {
   m.convoy_id = s.convoy_id;
   m.seq = s.seq;
   m.sample_time_ns = s.sample_time_ns;
-  timespec rt{};
-  clock_gettime(CLOCK_REALTIME, &rt);
   m.publish_time_ns = impl_->wire_now();
   m.px = s.px;
   m.py = s.py;

@@ -65,7 +65,7 @@ NeighbourTable::Verdict NeighbourTable::offer(const WireState& m, std::int64_t r
   if (m.mode > kMaxMode) return reject(Reject::kUnknownMode, why);
   if ((m.faults & ~kKnownFaultBits) != 0) return reject(Reject::kUnknownFaults, why);
   if (!clock_known) return reject(Reject::kClockUnknown, why);
-  const double age = static_cast<double>(now_sender_ns - m.sample_time_ns) * 1e-9;
+  const double age = (static_cast<double>(now_sender_ns) - static_cast<double>(m.sample_time_ns)) * 1e-9;
   if (age > p_.max_age_s) return reject(Reject::kStale, why);
   if (age < -p_.max_future_s) return reject(Reject::kFuture, why);
 
@@ -89,7 +89,7 @@ NeighbourTable::Verdict NeighbourTable::offer(const WireState& m, std::int64_t r
     const WireState& last = slot->last;
     const bool newer_sample = m.sample_time_ns > last.sample_time_ns;
     if (m.seq == last.seq) return reject(Reject::kDuplicate, why);
-    const double dt = static_cast<double>(m.sample_time_ns - last.sample_time_ns) * 1e-9;
+    const double dt = (static_cast<double>(m.sample_time_ns) - static_cast<double>(last.sample_time_ns)) * 1e-9;
     if (m.seq < last.seq) {
       // A smaller sequence number with a newer sample is the sender restarting: at most
       // once in restart_min_interval_s, and where the truck can be (below).

@@ -136,6 +136,22 @@ TEST(ClockSync, SilenceMakesItUnknown) {
   EXPECT_EQ(c.view(l.now + 2'100 * kMs).state, ClockState::kUnknown);
 }
 
+TEST(ClockSync, AfterASilenceTheOldExchangesAreLeftBehind) {
+  ClockEstimate c;
+  Link l;
+  for (int i = 0; i < 4; ++i) l.exchange(c);
+  // Ten minutes without an exchange (a cut link): the clocks drifted 30 ms (50 ppm).
+  l.now += 600'000 * kMs;
+  l.offset += 30 * kMs;
+  EXPECT_EQ(l.exchange(c), ClockTook::kUsed);  // neither an outlier nor a jump: a new start
+  EXPECT_EQ(c.view(l.now).state, ClockState::kUnknown);
+  l.exchange(c);
+  l.exchange(c);
+  EXPECT_EQ(c.view(l.now).state, ClockState::kSynced);
+  EXPECT_EQ(c.view(l.now).offset_ns, l.offset);
+  EXPECT_EQ(c.outliers(), 0u);
+}
+
 TEST(ClockSync, JitterAboveTheBoundIsNoisy) {
   ClockLimits lim;
   lim.jump_s = 1.0;  // no outliers: just a wandering estimate

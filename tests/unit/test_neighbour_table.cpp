@@ -310,6 +310,24 @@ TEST_F(Partition, NoSampleIsAgedOnAnUnknownClock) {
 
 // A wall clock stepped on the receiver or the sender moves nothing: the sample's age is
 // on the sender's clock, our receive time there by the estimated offset.
+TEST(FromWire, ASampleTimeMovesOntoOurClockWithoutOverflow) {
+  using convoy::convoyd::onto_our_clock;
+  constexpr auto lo = std::numeric_limits<std::int64_t>::min();
+  constexpr auto hi = std::numeric_limits<std::int64_t>::max();
+  EXPECT_EQ(onto_our_clock(5'000, 2'000), 3'000);
+  EXPECT_EQ(onto_our_clock(lo, 1), lo);    // a hostile sample time: the far past, refused as stale
+  EXPECT_EQ(onto_our_clock(hi, -1), hi);   // the far future, refused as from the future
+  NeighbourTable table{2, 3, 7};
+  WireState m = lead_at(1);
+  m.sample_time_ns = onto_our_clock(hi, -1);
+  Reject why{};
+  EXPECT_EQ(table.offer(m, arrival(lead_at(1)), arrival(lead_at(1)), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kFuture);
+  m.sample_time_ns = lo;
+  EXPECT_EQ(table.offer(m, arrival(lead_at(1)), arrival(lead_at(1)), &why), Verdict::kRejected);
+  EXPECT_EQ(why, Reject::kStale);
+}
+
 TEST(FromWire, TheAgeComesFromTheSendersClockNotOurs) {
   WireState m = lead_at(1);
   const std::int64_t offset = 10'000'000 * kMs;  // its wire clock runs 10 000 s ahead of our monotonic clock

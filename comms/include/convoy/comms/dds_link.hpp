@@ -98,6 +98,7 @@ struct LinkEvents {
   // Clock exchanges refused: another convoy, a writer speaking for another truck than
   // its partition's, not addressed to us, or a reply to no request of ours (a replay).
   std::atomic<std::uint64_t> clock_rejected{0};
+  std::atomic<std::uint64_t> clock_ignored{0};  // between two other trucks, heard in a neighbour's partition
   std::atomic<std::uint64_t> clock_replies_sent{0};
 };
 
