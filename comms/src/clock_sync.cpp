@@ -1,5 +1,6 @@
 #include "convoy/comms/clock_sync.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -33,7 +34,9 @@ ClockTook ClockEstimate::add(std::int64_t t1, std::int64_t t2, std::int64_t t3, 
     return ClockTook::kSlow;
   }
   const Wide offset_w = ((Wide{t2} - t1) + (Wide{t3} - t4)) / 2;
-  constexpr Wide kFar = Wide{1} << 60;  // 36 years: no real pair of clocks is this far apart
+  // A wire clock reads the wall clock (57 years since 1970) against a monotonic clock
+  // since boot: 146 years either way is more than any real pair of clocks differs.
+  constexpr Wide kFar = Wide{1} << 62;
   if (offset_w > kFar || offset_w < -kFar) {
     slow_.fetch_add(1, std::memory_order_relaxed);
     return ClockTook::kSlow;
@@ -83,7 +86,8 @@ void ClockEstimate::publish(std::int64_t now_mono_ns) {
     const double d = static_cast<double>(window_[static_cast<std::size_t>(i)].offset_ns - best->offset_ns);
     sq += d * d;
   }
-  const double jitter = std::sqrt(sq / n_);
+  // Offsets within 2^62 of zero differ by less than 2^63; the bound stays in range.
+  const double jitter = std::min(std::sqrt(sq / n_), 0x1p61);
   if (n_ >= l_.min_exchanges) jumped_ = false;
   offset_ns_.store(best->offset_ns, std::memory_order_relaxed);
   error_ns_.store(best->rtt_ns / 2 + static_cast<std::int64_t>(jitter), std::memory_order_relaxed);

@@ -44,6 +44,17 @@ TEST(ClockSync, UnknownUntilEnoughExchangesThenExact) {
   EXPECT_TRUE(v.usable());
 }
 
+// A wire clock reads the wall clock, ours is monotonic since boot: the offset is the
+// time since 1970, 57 years, and must be taken as it is.
+TEST(ClockSync, AWallClockAgainstAMonotonicOneIsFiftySevenYearsApart) {
+  ClockEstimate c;
+  Link l;
+  l.offset = std::int64_t{1'797'874'199} * 1'000 * kMs;
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(l.exchange(c), ClockTook::kUsed);
+  EXPECT_EQ(c.view(l.now).state, ClockState::kSynced);
+  EXPECT_EQ(c.view(l.now).offset_ns, l.offset);
+}
+
 TEST(ClockSync, AsymmetricPathsStayWithinTheBound) {
   ClockEstimate c;
   Link l;
