@@ -69,6 +69,9 @@ int main(int argc, char** argv) {
   app.add_option("--inject-alloc", o.inject_alloc_s,
                  "fault injection: one heap allocation in the control task T s after start")
       ->check(runtime::finite_in(0.0, 86400.0, "s"));
+  app.add_option("--mock-start", o.mock_start,
+                 "mock HAL: X,Y,YAW [m, m, rad] where the simulated vehicle stands at start, instead of its place "
+                 "in the scenario (a truck restarted where it stopped)");
   app.add_option("--inject-slow-start", o.inject_slow_start_ms,
                  "fault injection: start-up takes MS ms longer, after the HAL is configured (a device slow to "
                  "answer); SIGTERM must still stop it")

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -132,6 +133,15 @@ void make_backend(const Options& o, Setup& su) {
     if (c.truck == rp.truck_index) sim_truck.truck.speed_cap = c.max_speed;
   }
   sim_truck.start = sim::start_poses(su.scenario, *su.mission, rp.convoy_size, o.seed)[static_cast<std::size_t>(i)];
+  if (!o.mock_start.empty()) {
+    double x = 0, y = 0, yaw = 0;
+    char tail = 0;
+    if (std::sscanf(o.mock_start.c_str(), "%lf,%lf,%lf%c", &x, &y, &yaw, &tail) != 3 || !std::isfinite(x) ||
+        !std::isfinite(y) || !std::isfinite(yaw) || std::abs(x) > 1e5 || std::abs(y) > 1e5) {
+      throw StartupError{"--mock-start '" + o.mock_start + "': expected X,Y,YAW, finite, within 1e5 m"};
+    }
+    sim_truck.start = {x, y, yaw, 0.0, 0.0};  // standing
+  }
   sim_truck.can_capture = o.can_capture;
   sim_truck.others = su.scene.get();
   if (su.lidar) {

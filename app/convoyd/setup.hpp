@@ -38,6 +38,7 @@ struct Options {
   std::string inject_bus_off;    // "T:MS": the simulated CAN bus goes off (mock HAL)
   std::string can_capture;       // mock HAL: write the simulated CAN bus as candump -l
   double inject_slow_start_ms = 0.0;  // fault injection: init takes this much longer (a slow device)
+  std::string mock_start;        // mock HAL: "X,Y,YAW" where the vehicle stands at start (a restarted truck)
 };
 
 // A start-up failure, phrased for the operator.

@@ -88,6 +88,8 @@ class ConvoyChecker {
   // The same with the samples given and `now` (CLOCK_REALTIME [ns]) at launch time t.
   void look_at(const comms::TruthState* samples, int n, std::int64_t now, double t);
   [[nodiscard]] CheckSummary summary() const;
+  // Where truck i is now, as the last look estimated it (a silent truck: by the model).
+  [[nodiscard]] const comms::TruthState& estimate(int truck) const { return truth_[static_cast<std::size_t>(truck)].estimate; }
 
   // The motor controller's model: `s` moved `age_s` seconds after it was sampled.
   [[nodiscard]] static comms::TruthState follow_motor_controller(comms::TruthState s, double age_s,

@@ -21,7 +21,7 @@ Options default_options(const char* argv0) {
 }
 
 struct RepeatedFlags {
-  std::vector<std::string> kills, cuts, pauses, truck_env;
+  std::vector<std::string> kills, cuts, pauses, restarts, truck_env;
 };
 
 void declare_flags(CLI::App& app, Options& o, RepeatedFlags& repeated) {
@@ -31,6 +31,9 @@ void declare_flags(CLI::App& app, Options& o, RepeatedFlags& repeated) {
   app.add_option("--duration", o.duration_s, "seconds of driving")->capture_default_str()->check(runtime::finite_in(1.0, 3600.0, "s"));
   app.add_flag("--netns", o.netns, "one network namespace per truck, veth pairs and a bridge (root)");
   app.add_option("--kill", repeated.kills, "I@T: SIGKILL truck I at T s");
+  app.add_option("--restart", repeated.restarts,
+                 "I@T[:DELAY]: SIGKILL truck I at T s and start it again DELAY s later (default 2, the unit's "
+                 "RestartSec), as systemd would");
   app.add_option("--cut", repeated.cuts, "I@T1-T2: cut truck I off the network from T1 to T2 s (needs --netns)");
   app.add_option("--pause", repeated.pauses, "I@T1-T2: SIGSTOP truck I at T1 s, SIGCONT at T2 s (a stalled computer)");
   app.add_option("--truck-env", repeated.truck_env,
@@ -66,6 +69,15 @@ bool check_faults(const RepeatedFlags& flags, Options& o) {
     }
     if (!o.netns) {
       std::fprintf(stderr, "convoy-launch: --cut needs --netns (a cut is a link going down)\n");
+      return false;
+    }
+    o.faults.push_back(*e);
+  }
+  for (const auto& r : flags.restarts) {
+    auto e = parse_fault(r, FaultEvent::kRestart);
+    if (!is_truck(e, o.trucks)) {
+      std::fprintf(stderr, "convoy-launch: --restart '%s': expected I@T[:DELAY] with 1 <= I <= %d and 0 < DELAY <= 60\n",
+                   r.c_str(), o.trucks);
       return false;
     }
     o.faults.push_back(*e);
@@ -149,6 +161,13 @@ std::optional<FaultEvent> parse_fault(const std::string& text, FaultEvent::Kind 
   char tail = 0;  // anything after the last number makes the value malformed
   if (kind == FaultEvent::kKill) {
     if (std::sscanf(text.c_str(), "%d@%lf%c", &e.truck, &e.t0, &tail) != 2) return std::nullopt;
+  } else if (kind == FaultEvent::kRestart) {
+    double delay = kRestartDelayS;
+    const int n = std::sscanf(text.c_str(), "%d@%lf:%lf%c", &e.truck, &e.t0, &delay, &tail);
+    if (n == 2 && text.find(':') != std::string::npos) return std::nullopt;  // "I@T:" with nothing after
+    if (n != 2 && n != 3) return std::nullopt;
+    if (!(delay > 0.0 && delay <= 60.0)) return std::nullopt;
+    e.t1 = e.t0 + delay;
   } else if (std::sscanf(text.c_str(), "%d@%lf-%lf%c", &e.truck, &e.t0, &e.t1, &tail) != 3 || !(e.t1 > e.t0)) {
     return std::nullopt;
   }

@@ -16,7 +16,8 @@ inline constexpr int kExitUsage = 2;
 // its process over [t0, t1) (SIGSTOP, then SIGCONT: a stalled computer whose vehicle
 // drives on). Times are seconds on the launch clock; `text` is the flag's value as given.
 struct FaultEvent {
-  enum Kind { kKill, kCut, kPause } kind;
+  // kRestart: SIGKILL at t0, started again at t1 (t0 + the delay: convoyd@.service's RestartSec).
+  enum Kind { kKill, kCut, kPause, kRestart } kind;
   int truck;
   double t0, t1;
   std::string text;
@@ -26,7 +27,7 @@ struct FaultEvent {
 
 // "kill", "cut" or "pause", as the flags and the report name them.
 [[nodiscard]] inline const char* fault_name(FaultEvent::Kind k) {
-  return k == FaultEvent::kKill ? "kill" : k == FaultEvent::kCut ? "cut" : "pause";
+  return k == FaultEvent::kKill ? "kill" : k == FaultEvent::kCut ? "cut" : k == FaultEvent::kPause ? "pause" : "restart";
 }
 
 // One variable added to one truck's environment (--truck-env I:NAME=VALUE), over what
@@ -59,8 +60,9 @@ struct CommandLine {
 
 [[nodiscard]] CommandLine parse_command_line(int argc, char** argv);
 
-// "I@T" for a kill, "I@T1-T2" with T1 < T2 for a cut or a pause; the truck index is not
-// checked.
+// "I@T" for a kill, "I@T1-T2" with T1 < T2 for a cut or a pause, "I@T[:DELAY]" for a
+// restart (DELAY in (0, 60] s, default kRestartDelayS); the truck index is not checked.
+inline constexpr double kRestartDelayS = 2.0;  // systemd/convoyd@.service's RestartSec
 [[nodiscard]] std::optional<FaultEvent> parse_fault(const std::string& text, FaultEvent::Kind kind);
 
 // "I:NAME=VALUE" with 1 <= I <= `trucks` and NAME a variable name ([A-Za-z_][A-Za-z0-9_]*);

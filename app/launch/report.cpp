@@ -4,7 +4,9 @@
 
 #include <cstdio>
 #include <fstream>
+#include <algorithm>
 #include <optional>
+#include <vector>
 
 namespace convoy::launch {
 namespace {
@@ -117,6 +119,49 @@ TruckReports gather_truck_reports(const std::vector<TruckProcess>& trucks, const
     all.per_truck.push_back(info);
   }
   return all;
+}
+
+nlohmann::json restart_rejoins(const std::vector<FaultEvent>& faults, const nlohmann::json& mode_changes, int trucks) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& e : faults) {
+    if (e.kind != FaultEvent::kRestart || !e.ended) continue;
+    // Truck j's mode at launch time t: its last change by then (the run's final stop
+    // aside); the restarted truck's from its new process only.
+    const auto mode_at = [&](int j, double t) {
+      std::string mode;
+      for (const auto& m : mode_changes) {
+        const double at = m["t"].get<double>();
+        if (m["truck"] != j || at > t || m["reason"] == "stop_request" || (j == e.truck && at < e.t1)) continue;
+        mode = m["to"].get<std::string>();
+      }
+      return mode;
+    };
+    const auto driving = [](const std::string& m) { return m == "CONVOY" || m == "PLANNER"; };
+    std::vector<double> candidates{e.t1};
+    for (const auto& m : mode_changes) {
+      if (m["t"].get<double>() >= e.t1) candidates.push_back(m["t"].get<double>());
+    }
+    std::sort(candidates.begin(), candidates.end());
+    nlohmann::json own = nullptr, back = nullptr, rejoin = nullptr;
+    for (const double c : candidates) {
+      if (own.is_null() && mode_at(e.truck, c) == "CONVOY") own = c;
+      bool all = true;
+      for (int j = 1; j <= trucks; ++j) all = all && driving(mode_at(j, c));
+      if (all && !own.is_null()) {
+        back = c;
+        rejoin = c - e.t1;
+        break;
+      }
+    }
+    out.push_back({{"event", std::string(fault_name(e.kind)) + " " + e.text},
+                   {"truck", e.truck},
+                   {"killed_at_s", e.t0},
+                   {"started_at_s", e.t1},
+                   {"convoy_at_s", own},
+                   {"all_convoy_at_s", back},
+                   {"rejoin_s", rejoin}});
+  }
+  return out;
 }
 
 nlohmann::json detection_delays(const std::vector<FaultEvent>& faults, std::map<int, nlohmann::json>& reports,

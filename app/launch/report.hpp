@@ -31,6 +31,11 @@ struct TruckReports {
 
 // For each fault that happened, how long until each neighbour of the faulty truck (and,
 // for a cut, the cut truck itself) changed mode because of it [ms]; null: it never did.
+// Per --restart: when the convoy was back, every truck driving in it again (CONVOY, or
+// PLANNER: its local planner) and the restarted truck in CONVOY, and how long after the
+// truck was started again that was (`rejoin_s`; null: not back by the end).
+[[nodiscard]] nlohmann::json restart_rejoins(const std::vector<FaultEvent>& faults, const nlohmann::json& mode_changes,
+                                             int trucks);
 [[nodiscard]] nlohmann::json detection_delays(const std::vector<FaultEvent>& faults,
                                               std::map<int, nlohmann::json>& reports, int trucks);
 

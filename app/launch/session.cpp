@@ -77,7 +77,7 @@ class LaunchSession {
  private:
   nlohmann::json drive_and_report();
   void drive(comms::DdsLink& link, ConvoyChecker& checker, Clock::time_point t_start);
-  void apply_faults(double t);
+  void apply_faults(double t, const ConvoyChecker& checker);
   void publish_leader_command(comms::DdsLink& link, double t);
   nlohmann::json report(const CheckSummary& check, std::int64_t start_real);
   [[nodiscard]] TruckCommand truck_command() const;
@@ -142,18 +142,18 @@ void LaunchSession::drive(comms::DdsLink& link, ConvoyChecker& checker, Clock::t
     if (t >= options_.duration_s || g_interrupted) break;
     trucks_.reap(false);
     trucks_.throw_if_one_exited_early();
-    apply_faults(t);
+    apply_faults(t, checker);
     publish_leader_command(link, t);
     checker.look(link, t);
   }
 }
 
-void LaunchSession::apply_faults(double t) {
+void LaunchSession::apply_faults(double t, const ConvoyChecker& checker) {
   for (auto& e : options_.faults) {
     if (!e.started && t >= e.t0) {
       e.started = true;
       e.real_at = runtime::realtime_ns();
-      if (e.kind == FaultEvent::kKill) {
+      if (e.kind == FaultEvent::kKill || e.kind == FaultEvent::kRestart) {
         trucks_.kill_on_schedule(e.truck);
       } else if (e.kind == FaultEvent::kCut) {
         nets_->set_link(e.truck, false);
@@ -166,10 +166,17 @@ void LaunchSession::apply_faults(double t) {
       e.ended = true;
       if (e.kind == FaultEvent::kCut) {
         nets_->set_link(e.truck, true);
+      } else if (e.kind == FaultEvent::kRestart) {
+        // Its vehicle stands where the checker's model of its motor controller put it.
+        const comms::TruthState& at = checker.estimate(e.truck);
+        char pose[96];
+        std::snprintf(pose, sizeof pose, "%.4f,%.4f,%.5f", at.px, at.py, at.yaw);
+        trucks_.restart(e.truck, truck_command(), nets_ ? &*nets_ : nullptr, log_, {"--mock-start", pose});
       } else {
         trucks_.pause(e.truck, false);
       }
-      std::fprintf(log_, "t=%.2f: %s %s\n", t, e.kind == FaultEvent::kCut ? "restore" : "continue", e.text.c_str());
+      const char* what = e.kind == FaultEvent::kCut ? "restore" : e.kind == FaultEvent::kRestart ? "start again" : "continue";
+      std::fprintf(log_, "t=%.2f: %s %s\n", t, what, e.text.c_str());
     }
   }
 }
@@ -199,7 +206,9 @@ nlohmann::json LaunchSession::report(const CheckSummary& check, std::int64_t sta
                        .convoy_id = ids_.convoy_id,
                        .deadline_ms = 3.0 * truck_config_.controller.dt * 1000.0,  // three control periods
                        .out_dir = options_.out_dir};
-  return result_object(facts, check, trucks, detection);
+  nlohmann::json result = result_object(facts, check, trucks, detection);
+  result["restarts"] = restart_rejoins(options_.faults, result["mode_changes"], options_.trucks);
+  return result;
 }
 
 TruckCommand LaunchSession::truck_command() const {

@@ -105,18 +105,39 @@ void Trucks::start_all(const TruckCommand& command, const Netns* nets, std::FILE
     t.index = static_cast<int>(k) + 1;
     const std::string stem = command.out_dir + "/truck" + std::to_string(t.index);
     t.json = stem + ".json";
-    t.out = stem + ".out";
-    t.err = stem + ".err";
-    std::vector<std::string> argv;
-    if (nets) argv = {"ip", "netns", "exec", nets->namespace_of(t.index)};
-    // The field log (MCAP): convoy-log info, metrics and export read it.
-    const auto convoyd = convoyd_argv(command, t, stem + ".mcap");
-    argv.insert(argv.end(), convoyd.begin(), convoyd.end());
-    log_command(log, t.index, command.env, argv);
-    t.pid = spawn(std::move(argv), truck_environment(command.env, t.index), t.out, t.err);
-    std::fprintf(log, "  truck %d pid %d\n", t.index, static_cast<int>(t.pid));
-    std::fflush(log);
+    start(t, command, nets, log, stem);
   }
+}
+
+void Trucks::restart(int truck, const TruckCommand& command, const Netns* nets, std::FILE* log,
+                     const std::vector<std::string>& extra) {
+  TruckProcess& t = trucks_[static_cast<std::size_t>(truck - 1)];
+  if (t.pid > 0 && !t.exited) {
+    int st = 0;
+    if (waitpid(t.pid, &st, 0) == t.pid) t.status = st;
+  }
+  ++t.restarts;
+  t.exited = false;
+  t.killed_by_us = false;
+  t.status = 0;
+  start(t, command, nets, log, command.out_dir + "/truck" + std::to_string(t.index) + "-restart" + std::to_string(t.restarts),
+        extra);
+}
+
+void Trucks::start(TruckProcess& t, const TruckCommand& command, const Netns* nets, std::FILE* log,
+                   const std::string& stem, const std::vector<std::string>& extra) {
+  t.out = stem + ".out";
+  t.err = stem + ".err";
+  std::vector<std::string> argv;
+  if (nets) argv = {"ip", "netns", "exec", nets->namespace_of(t.index)};
+  // The field log (MCAP): convoy-log info, metrics and export read it.
+  const auto convoyd = convoyd_argv(command, t, stem + ".mcap");
+  argv.insert(argv.end(), convoyd.begin(), convoyd.end());
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  log_command(log, t.index, command.env, argv);
+  t.pid = spawn(std::move(argv), truck_environment(command.env, t.index), t.out, t.err);
+  std::fprintf(log, "  truck %d pid %d\n", t.index, static_cast<int>(t.pid));
+  std::fflush(log);
 }
 
 void Trucks::reap(bool block) {

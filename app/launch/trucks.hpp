@@ -20,6 +20,7 @@ struct TruckProcess {
   bool exited = false;
   int status = 0;  // from waitpid, once exited
   bool killed_by_us = false;  // a scheduled --kill, not a failure
+  int restarts = 0;           // started again after a --restart's kill
   std::string json, out, err;  // its own report, stdout and stderr
 };
 
@@ -44,6 +45,12 @@ class Trucks {
   // A truck that exited without being killed on schedule makes the whole run fail.
   void throw_if_one_exited_early() const;
   void kill_on_schedule(int truck);
+  // Starts a truck killed on schedule again, with the same command; its stdout, stderr
+  // and field log go to truckI-restartN.{out,err,mcap}, its report to truckI.json. The
+  // killed process is reaped first (SIGKILL is not instant).
+  // `extra`: arguments added to its command line (where its vehicle stands).
+  void restart(int truck, const TruckCommand& command, const Netns* nets, std::FILE* log,
+               const std::vector<std::string>& extra);
   // SIGSTOP (`stop`) or SIGCONT: the whole process stands still, as a stalled computer.
   void pause(int truck, bool stop);
   // SIGTERM (each truck stops, flushes and writes its report), SIGKILL after 5 s. A
@@ -55,6 +62,9 @@ class Trucks {
  private:
   void signal_running(int sig);
   [[nodiscard]] bool all_exited() const;
+
+  void start(TruckProcess& t, const TruckCommand& command, const Netns* nets, std::FILE* log, const std::string& stem,
+             const std::vector<std::string>& extra = {});
 
   std::vector<TruckProcess> trucks_;
 };

@@ -764,3 +764,24 @@ TEST(Security, NeitherOutsidersNorAnotherTruckSpeakForATruckOrCommandTheLeader) 
   }
   std::filesystem::remove_all(dir);
 }
+
+// A killed convoyd is back and rejoins (the unit's Restart=on-failure, RestartSec 2 s):
+// truck 2 of three is killed at 10 s and started again at 12 s where its vehicle stopped;
+// its neighbours lose it and stop, and the whole convoy is back in CONVOY, no collision.
+TEST(Launch, AKilledTruckStartedAgainRejoinsTheConvoy) {
+  const auto r = launch("--trucks 3 --duration 30 --restart 2@10:2");
+  ASSERT_TRUE(r.is_object());
+  expect_clean(r);
+  EXPECT_EQ(r["collisions"], 0) << r["collision_log"].dump();
+  ASSERT_TRUE(r["min_gap_m"].is_number());
+  EXPECT_GT(r["min_gap_m"].get<double>(), 0.5);
+  ASSERT_EQ(r["restarts"].size(), 1u) << r.dump();
+  const auto& rs = r["restarts"][0];
+  EXPECT_EQ(rs["truck"], 2);
+  ASSERT_TRUE(rs["convoy_at_s"].is_number()) << rs.dump();
+  EXPECT_GE(rs["convoy_at_s"].get<double>(), 12.0);
+  ASSERT_TRUE(rs["rejoin_s"].is_number()) << "the convoy was not back in CONVOY: " << r["mode_changes"].dump();
+  EXPECT_LT(rs["rejoin_s"].get<double>(), 10.0) << rs.dump();
+  // Its neighbours saw it gone.
+  for (int w : {1, 3}) EXPECT_NE(first_change(r, w, "DEGRADED", 10.0), nullptr) << "truck " << w << ": " << r["mode_changes"].dump();
+}

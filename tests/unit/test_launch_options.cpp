@@ -138,5 +138,30 @@ TEST(LaunchOptions, FaultsStillParseBesideTruckEnv) {
   EXPECT_TRUE(parse_fault("2@4-5", FaultEvent::kCut));
 }
 
+TEST(LaunchOptions, RestartIsAKillAndAStartAfterTheDelay) {
+  const auto p = parse({"--trucks", "3", "--restart", "2@10", "--restart", "3@12.5:0.5"});
+  ASSERT_FALSE(p.cl.exit_code) << p.err;
+  const auto& f = p.cl.options.faults;
+  ASSERT_EQ(f.size(), 2u);
+  EXPECT_EQ(f[0].kind, FaultEvent::kRestart);
+  EXPECT_EQ(f[0].truck, 2);
+  EXPECT_DOUBLE_EQ(f[0].t0, 10.0);
+  EXPECT_DOUBLE_EQ(f[0].t1, 10.0 + kRestartDelayS);  // the unit's RestartSec
+  EXPECT_DOUBLE_EQ(f[1].t0, 12.5);
+  EXPECT_DOUBLE_EQ(f[1].t1, 13.0);
+  EXPECT_STREQ(fault_name(f[0].kind), "restart");
+}
+
+TEST(LaunchOptions, ARestartOutsideTheConvoyOrWithABadDelayIsAUsageError) {
+  for (const char* bad : {"4@10", "2@10:", "2@10:0", "2@10:-1", "2@10:61", "2@-1", "2@10:1x", "2"}) {
+    const auto p = parse({"--trucks", "3", "--restart", bad});
+    EXPECT_EQ(p.cl.exit_code, kExitUsage) << bad;
+    EXPECT_NE(p.err.find(std::string("convoy-launch: --restart '") + bad +
+                         "': expected I@T[:DELAY] with 1 <= I <= 3 and 0 < DELAY <= 60"),
+              std::string::npos)
+        << p.err;
+  }
+}
+
 }  // namespace
 }  // namespace convoy::launch
