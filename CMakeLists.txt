@@ -75,6 +75,35 @@ include(GNUInstallDirs)
 # FULL: the same directory the systemd unit names (/etc with prefix /usr).
 install(FILES config/truck.yaml config/controller.yaml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy)
 install(DIRECTORY config/scenarios config/dds DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy)
+# The keys tool a field team runs once per convoy (README, Security and time).
+install(PROGRAMS toolchain/convoy-keys DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The .deb (cpack --config build/default/CPackConfig.cmake, or `cmake --build build/default
+# --target package`): what `cmake --install` installs, under prefix /usr (the default
+# preset's), its dependencies Debian's package names: dpkg-shlibdeps finds the libraries
+# the binaries link; libddsc0debian among them, which also holds the security plugins; openssl (convoy-keys)
+# and iproute2 (the CAN interface's unit) are named here. Files under /etc are conffiles.
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME convoy)
+set(CPACK_PACKAGE_VENDOR "convoy")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "decentralized iLQR convoy controller for one truck of a robot convoy")
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_MAINTAINER "convoy maintainers <convoy@localhost>")
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "openssl, iproute2, systemd")
+set(CPACK_STRIP_FILES ON)
+file(GLOB_RECURSE convoy_etc_files RELATIVE ${PROJECT_SOURCE_DIR}/config ${PROJECT_SOURCE_DIR}/config/scenarios/*
+     ${PROJECT_SOURCE_DIR}/config/dds/*)
+set(convoy_conffiles "")
+foreach(f truck.yaml controller.yaml ${convoy_etc_files})
+  string(APPEND convoy_conffiles "${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy/${f}\n")
+endforeach()
+file(WRITE ${CMAKE_BINARY_DIR}/deb/conffiles "${convoy_conffiles}")
+configure_file(toolchain/deb/postinst ${CMAKE_BINARY_DIR}/deb/postinst COPYONLY)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA "${CMAKE_BINARY_DIR}/deb/conffiles;${CMAKE_BINARY_DIR}/deb/postinst")
+include(CPack)
 
 if(CONVOY_BUILD_TESTS)
   enable_testing()

@@ -300,6 +300,11 @@ add_test(NAME systemd.verify_unit
          COMMAND sh -c "out=$(${SYSTEMD_ANALYZE} verify ${PROJECT_BINARY_DIR}/systemd/build-tree/convoyd.service 2>&1); rc=$?; printf '%s' \"$out\"; test $rc -eq 0 && test -z \"$out\"")
 set_tests_properties(systemd.verify_unit PROPERTIES LABELS cli)
 
+# The .deb (CPack from this build tree) unpacked into a scratch root and checked: files,
+# Depends, conffiles, the binaries run, every unit verified there (label deploy).
+add_test(NAME deploy.deb COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_deb.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(deploy.deb PROPERTIES LABELS deploy TIMEOUT 300)
+
 # The MicroStrain MIP IMU: parser, decoder and encoder; the serial driver and the
 # simulated IMU on a pty, end to end, with the allocation proof of SerialImu::read.
 convoy_test(test_mip LABELS unit SOURCES unit/test_mip.cpp LIBS convoy::mip)
