@@ -12,6 +12,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "convoy/config/config_dir.hpp"
 #include "convoy/config/controller_config.hpp"
 #include "convoy/control/convoy_controller.hpp"
 
@@ -131,7 +132,7 @@ int run(const ControllerParams& params, int trucks, double seconds, double speed
 
 int main(int argc, char** argv) {
   CLI::App app{"convoy-demo: closed-loop convoy in the controller's own model"};
-  std::string config = std::string(CONVOY_CONFIG_DIR) + "/controller.yaml";
+  std::string config = convoy::config::default_config_dir() + "/controller.yaml";
   int trucks = 3;
   double seconds = 30.0;
   double speed = 6.0;

@@ -18,6 +18,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "convoy/config/config_dir.hpp"
 #include "convoy/runtime/cli_checks.hpp"
 
 #include "convoy/config/controller_config.hpp"
@@ -212,9 +213,9 @@ bool run_faults(const std::string& dir, const RunArgs& a, const sim::SimParams& 
 int main(int argc, char** argv) {
   CLI::App app{"convoy-sim: the convoy in a simulated world, lock-step and deterministic"};
   app.require_subcommand(1);
-  std::string config = std::string(CONVOY_CONFIG_DIR) + "/controller.yaml";
+  std::string config = config::default_config_dir() + "/controller.yaml";
   app.add_option("--config", config, "controller YAML")->check(CLI::ExistingFile);
-  std::string truck_config = std::string(CONVOY_CONFIG_DIR) + "/truck.yaml";
+  std::string truck_config = config::default_config_dir() + "/truck.yaml";
   app.add_option("--truck-config", truck_config, "truck YAML: the runtime.* policy every simulated truck runs")
       ->check(CLI::ExistingFile);
 
@@ -233,7 +234,7 @@ int main(int argc, char** argv) {
   run->add_flag("--no-timing", args.no_timing, "leave out wall-clock figures (byte-identical output per seed)");
 
   auto* table = app.add_subcommand("table", "all eight environments, both controllers, beside the paper");
-  std::string scen_dir = std::string(CONVOY_CONFIG_DIR) + "/scenarios";
+  std::string scen_dir = config::default_config_dir() + "/scenarios";
   table->add_option("--scenarios", scen_dir, "folder with the eight scenario files")->check(CLI::ExistingDirectory);
   table->add_flag("--json", args.json, "print a JSON array of the runs");
   table->add_option("--out", args.out_dir, "write each run's CSV and pictures under DIR/<scenario>-<controller>/")
@@ -241,7 +242,7 @@ int main(int argc, char** argv) {
   table->add_option("--seed", args.seed, "random seed")->check(runtime::whole_in(0, 1ull << 53));
   table->add_flag("--no-timing", args.no_timing, "leave out wall-clock figures");
   auto* faults = app.add_subcommand("faults", "the fault campaign: every scenario of a folder, run and checked");
-  std::string fault_dir = std::string(CONVOY_CONFIG_DIR) + "/scenarios/faults";
+  std::string fault_dir = config::default_config_dir() + "/scenarios/faults";
   faults->add_option("--scenarios", fault_dir, "folder of fault scenarios, each with a check section")
       ->check(CLI::ExistingDirectory);
   faults->add_flag("--json", args.json, "print a JSON array, one object per row");

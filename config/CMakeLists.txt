@@ -7,5 +7,8 @@ target_include_directories(convoy_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 # yaml-cpp is public: the reader's header hands out YAML::Node. config links nothing of
 # app/, so convoy_sim may link it without a cycle.
 target_link_libraries(convoy_config PUBLIC convoy::control yaml-cpp PRIVATE convoy_warnings)
+# The programs' default files: this source tree's, or once installed /etc/convoy
+# (include/convoy/config/config_dir.hpp).
+include(GNUInstallDirs)
 target_compile_definitions(convoy_config PUBLIC
-  CONVOY_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  CONVOY_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}" CONVOY_INSTALLED_CONFIG_DIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy")

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <string>
 
+#include "convoy/config/config_dir.hpp"
 #include "convoyd/process.hpp"
 
 namespace convoy::convoyd {
@@ -13,9 +14,9 @@ inline constexpr int kExitInternal = 1;  // the process cannot vouch for itself 
 inline constexpr int kExitStartup = 2;   // bad command line, config, scenario or device
 
 struct Options {
-  std::string config_file = std::string(CONVOY_CONFIG_DIR) + "/truck.yaml";
+  std::string config_file = config::default_config_dir() + "/truck.yaml";
   std::string hal;               // empty: the truck file's `hal`
-  std::string scenario_file = std::string(CONVOY_CONFIG_DIR) + "/scenarios/infinity.yaml";
+  std::string scenario_file = config::default_config_dir() + "/scenarios/infinity.yaml";
   double profile_s = 0.0;
   std::string profile_json;
   std::string log_file;          // FILE.mcap: the field log; FILE.csv: one line per control period

@@ -1,3 +1,4 @@
+#include "convoy/config/config_dir.hpp"
 #include "options.hpp"
 
 #include <cstdio>
@@ -14,8 +15,8 @@ namespace {
 // The defaults shown by --help, hence set before the flags are declared.
 Options default_options(const char* argv0) {
   Options o;
-  o.scenario_file = std::string(CONVOY_CONFIG_DIR) + "/scenarios/infinity.yaml";
-  o.config_file = std::string(CONVOY_CONFIG_DIR) + "/truck.yaml";
+  o.scenario_file = config::default_config_dir() + "/scenarios/infinity.yaml";
+  o.config_file = config::default_config_dir() + "/truck.yaml";
   o.convoyd = (std::filesystem::path(argv0).parent_path() / "convoyd").string();
   return o;
 }

@@ -1,3 +1,4 @@
+#include "convoy/config/config_dir.hpp"
 #include "session.hpp"
 
 #include <signal.h>
@@ -68,7 +69,7 @@ class LaunchSession {
         world_(world),
         truck_config_(truck_config),
         ids_(std::move(ids)),
-        dds_config_(std::string(CONVOY_CONFIG_DIR) + (options.netns ? "/dds/mesh.xml" : "/dds/loopback.xml")),
+        dds_config_(config::default_config_dir() + (options.netns ? "/dds/mesh.xml" : "/dds/loopback.xml")),
         log_(log),
         trucks_(options.trucks) {}
 
