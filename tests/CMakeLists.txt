@@ -294,11 +294,24 @@ target_compile_definitions(test_ros_odometry PRIVATE ROS_ODOM_PUB_PATH="$<TARGET
 add_dependencies(test_ros_odometry ros_odom_pub)
 gtest_discover_tests(test_ros_odometry PROPERTIES LABELS "launch" DISCOVERY_TIMEOUT 60)
 
-# The unit must pass systemd-analyze verify without a single line of output.
+# Every unit (the build tree's copies, systemd/CMakeLists.txt: convoyd@ with its drop-in,
+# convoyd-mock@, convoy-can@, as templates and as instances) must pass systemd-analyze
+# verify without a single line of output: verify exits 0 on warnings.
 find_program(SYSTEMD_ANALYZE systemd-analyze REQUIRED)
+set(convoy_unit_dir ${PROJECT_BINARY_DIR}/systemd/build-tree)
+set(convoy_units convoyd@.service convoyd@1.service convoyd-mock@.service convoyd-mock@1.service
+    convoy-can@.service convoy-can@can0.service)
+list(TRANSFORM convoy_units PREPEND ${convoy_unit_dir}/)
+list(JOIN convoy_units " " convoy_units)
 add_test(NAME systemd.verify_unit
-         COMMAND sh -c "out=$(${SYSTEMD_ANALYZE} verify ${PROJECT_BINARY_DIR}/systemd/build-tree/convoyd.service 2>&1); rc=$?; printf '%s' \"$out\"; test $rc -eq 0 && test -z \"$out\"")
+         COMMAND sh -c "out=$(${SYSTEMD_ANALYZE} verify ${convoy_units} 2>&1); rc=$?; printf '%s' \"$out\"; test $rc -eq 0 && test -z \"$out\"")
 set_tests_properties(systemd.verify_unit PROPERTIES LABELS cli)
+# The sandbox: systemd-analyze security's exposure of both convoyd units at most 2.0
+# (--threshold is in tenths and exits nonzero above it); --offline reads the unit files,
+# drop-in included, without a running systemd.
+add_test(NAME systemd.security_exposure
+         COMMAND sh -c "rc=0; for u in convoyd@1.service convoyd-mock@1.service; do out=$(${SYSTEMD_ANALYZE} security --offline=yes --threshold=20 ${convoy_unit_dir}/$u 2>&1) || rc=1; printf '%s\\n' \"$out\" | tail -n 1; done; exit $rc")
+set_tests_properties(systemd.security_exposure PROPERTIES LABELS cli)
 
 # The MicroStrain MIP IMU: parser, decoder and encoder; the serial driver and the
 # simulated IMU on a pty, end to end, with the allocation proof of SerialImu::read.
