@@ -5,6 +5,11 @@
 #
 #   systemd/sandbox/run.sh BUILD_DIR COMMAND [ARG...]
 #   e.g. systemd/sandbox/run.sh build/default build/default/app/convoyd --hal mock --comms off --profile 3
+#   the unit's own command line (unit-command.py: its Environment=, EnvironmentFile=, ExecStart=):
+#     SANDBOX_STATE=/var/lib/convoy-sandbox.unit systemd/sandbox/run.sh build/default sh -c \
+#       "exec $(systemd/sandbox/unit-command.py build/default/systemd/build-tree/convoyd-mock@.service 1 --etc $PWD/config=ETC)"
+#   with ETC a scratch copy of config/ holding truck-1.yaml, dds/truck-1 (toolchain/convoy-keys,
+#   owned by uid 65534, key.pem 0600) and truck-1.env (CONVOY_LOG_DIR=$SANDBOX_STATE/logs).
 #
 # Reproduced (each as systemd 252 does it, or stricter):
 #   User=, Group=, SupplementaryGroups=dialout   uid/gid 65534 (a user without a login, as
@@ -51,7 +56,8 @@ expand @privileged | sort -u >"$work/privileged.txt"
 comm -23 "$work/system-service.txt" "$work/privileged.txt" >"$work/allowed-syscalls.txt"
 cc -O2 -Wall -Wextra -o "$work/seccomp-exec" "$here/seccomp-exec.c" -lseccomp
 
-state="$(mktemp -d /var/lib/convoy-sandbox.XXXXXX)"
+# SANDBOX_STATE: a state directory chosen by the caller (made if missing).
+state="${SANDBOX_STATE:-$(mktemp -d /var/lib/convoy-sandbox.XXXXXX)}"
 mkdir -p "$state/logs"
 chown -R 65534:65534 "$state"
 chmod 0750 "$state" "$state/logs"
