@@ -91,6 +91,15 @@ add_dependencies(convoy-launch convoyd)
 target_compile_definitions(convoy-launch PRIVATE CONVOY_KEYS_PATH="${PROJECT_SOURCE_DIR}/toolchain/convoy-keys")
 install(TARGETS convoy-launch RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
+# The station's joystick: the mapping from evdev events to a command (pure,
+# joystick_map.cpp), its YAML file, and the device through libevdev.
+pkg_check_modules(LIBEVDEV REQUIRED IMPORTED_TARGET libevdev)
+add_library(convoy_joystick STATIC station/src/joystick_map.cpp station/src/joystick_config.cpp
+            station/src/joystick_device.cpp)
+add_library(convoy::joystick ALIAS convoy_joystick)
+target_include_directories(convoy_joystick PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/station/include)
+target_link_libraries(convoy_joystick PUBLIC PkgConfig::LIBEVDEV PRIVATE convoy::config convoy_warnings)
+
 # convoy-station: the base station (leader commands, live states).
 add_executable(convoy-station convoy_station.cpp)
 target_link_libraries(convoy-station PRIVATE convoy::comms convoy::runtime convoy::stack CLI11::CLI11 Threads::Threads convoy_warnings)

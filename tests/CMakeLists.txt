@@ -340,3 +340,11 @@ convoy_test(test_path_follower LABELS unit SOURCES unit/test_path_follower.cpp L
 # Algorithm 1 in the truck stack: the check, the planner, the brake, the lead's cleared
 # footprint, and the allocation proof of a step with the planner on.
 convoy_test(test_stack_planner LABELS unit SOURCES unit/test_stack_planner.cpp LIBS convoy::stack convoy_alloc_counter)
+
+# The station's joystick (app/station): the mapping on recorded evdev events, its file,
+# the reader loop on raw input_event records in a pipe, the device's errors, and a
+# uinput pad where /dev/uinput exists (skipped and shown skipped otherwise).
+add_executable(test_joystick unit/test_joystick.cpp)
+target_link_libraries(test_joystick PRIVATE GTest::gtest_main convoy::joystick convoy::config convoy_alloc_counter
+                      convoy_warnings)
+gtest_discover_tests(test_joystick PROPERTIES LABELS unit SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" DISCOVERY_TIMEOUT 60)

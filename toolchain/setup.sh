@@ -16,6 +16,7 @@ packages=(
   coinor-libipopt-dev      # tests: IPOPT as the reference optimiser
   libboost-dev             # app/runtime: Boost.Lockfree SPSC queue (header-only)
   libsystemd-dev systemd   # convoyd: sd_notify (READY, WATCHDOG); tests: systemd-analyze verify
+  libevdev-dev             # convoy-station --joystick: gamepads through the Linux input layer
   rt-tests stress-ng jq    # tests/bench/rt_latency.sh: cyclictest, CPU load, reading the JSON
   cyclonedds-dev cyclonedds-tools  # comms: Cyclone DDS C API, idlc, ddsperf
   libpcl-dev               # hal, perception: the LiDAR cloud type (PCL), the CropBox benchmark
