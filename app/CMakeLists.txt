@@ -102,7 +102,8 @@ target_link_libraries(convoy_joystick PUBLIC PkgConfig::LIBEVDEV PRIVATE convoy:
 
 # convoy-station: the base station (leader commands, live states).
 add_executable(convoy-station convoy_station.cpp)
-target_link_libraries(convoy-station PRIVATE convoy::comms convoy::runtime convoy::stack CLI11::CLI11 Threads::Threads convoy_warnings)
+target_link_libraries(convoy-station PRIVATE convoy::comms convoy::runtime convoy::stack convoy::joystick convoy::config
+                      CLI11::CLI11 Threads::Threads convoy_warnings)
 install(TARGETS convoy-station RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # convoy-log: reads the field logs convoyd writes (info, metrics, export, plot, replay).

@@ -3,7 +3,8 @@
 // convoy's live states and modes.
 //
 //   convoy-station [--convoy-id N] [--domain D] [--dds-config FILE] [--speed V]
-//                  [--duration S] [--json]
+//                  [--duration S] [--json] [--joystick /dev/input/eventN|auto
+//                  [--joystick-config FILE]]
 //
 // Commands on stdin, one per line:
 //   speed V              target speed for the convoy [m/s]
@@ -13,6 +14,13 @@
 //   quit
 // The command is re-sent twice a second: truck 1 stops when it has not heard the
 // station for a second, once it has heard it at all.
+//
+// With --joystick, a gamepad drives truck 1 instead (joystick commands, kind 1) through
+// the mapping in --joystick-config (config/joystick.yaml): speed 0 unless the dead-man
+// button is held. Losing the joystick (unplugged, a read error, or no event for the
+// file's timeout_s with the dead-man held) sends one stop at once and then nothing, so
+// truck 1's station-silence timeout holds it stopped, as when the station is lost.
+// stdin then takes `quit` only.
 #include <poll.h>
 #include <time.h>
 #include <unistd.h>
@@ -36,8 +44,11 @@
 #include <nlohmann/json.hpp>
 
 #include "convoy/comms/dds_link.hpp"
+#include "convoy/config/config_error.hpp"
 #include "convoy/runtime/realtime.hpp"
 #include "convoy/stack/mode_machine.hpp"
+#include "convoy/station/joystick_config.hpp"
+#include "convoy/station/joystick_device.hpp"
 
 namespace {
 
@@ -127,10 +138,53 @@ std::string apply(const std::string& line, comms::LeaderCmd& cmd, bool& quit) {
 // (the station is not real-time).
 class Station {
  public:
-  Station(comms::DdsLink& link, std::uint32_t convoy_id, double speed) : link_(link), convoy_id_(convoy_id) {
+  Station(comms::DdsLink& link, std::uint32_t convoy_id, double speed, bool joystick)
+      : link_(link), convoy_id_(convoy_id), joystick_(joystick) {
     cmd_.convoy_id = convoy_id;
-    cmd_.kind = 0;
-    cmd_.target_speed = speed;
+    cmd_.kind = joystick ? 1 : 0;  // the joystick starts stopped (JoystickMap::start)
+    cmd_.target_speed = joystick ? 0.0 : speed;
+  }
+
+  // The joystick's reader: every event goes through the map; the command it gives is the
+  // station's. A stop (the dead-man let go, the joystick lost) is sent at once.
+  void read_joystick(station::EventSource& src, station::JoystickMap& map, double timeout_s) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      joy_state_ = map.state();
+    }
+    while (!quit_) {
+      const station::PumpResult r = station::pump(src, map, 50);
+      if (!r.changed) continue;
+      std::lock_guard<std::mutex> lock(mu_);
+      const station::JoyCommand c = map.command();
+      const auto state = map.state();
+      const bool was_moving = cmd_.target_speed > 0.0;
+      if (cmd_.target_speed != c.speed || cmd_.steer != c.steer) ++seq_;
+      cmd_.kind = 1;
+      cmd_.target_speed = c.speed;
+      cmd_.steer = c.steer;
+      cmd_.waypoints.clear();
+      if ((was_moving && c.speed == 0.0) || (state != joy_state_ && state != station::JoystickMap::State::kDriving)) {
+        urgent_ = true;
+      }
+      if (r.lost_now) {
+        lost_stop_sent_ = false;
+        if (map.lost_by() == station::JoystickMap::Lost::kTimeout) {
+          std::fprintf(stderr,
+                       "convoy-station: joystick lost (no event for %.2f s with the dead-man held): sending one stop, then "
+                       "silence; truck 1 stops on its station timeout. Release and press the dead-man to drive again\n",
+                       timeout_s);
+        } else {
+          std::fprintf(stderr,
+                       "convoy-station: joystick lost (%s): sending one stop, then silence; truck 1 stops on its station "
+                       "timeout\n",
+                       r.why.c_str());
+        }
+      } else if (joy_state_ == station::JoystickMap::State::kLost && state != station::JoystickMap::State::kLost) {
+        std::fprintf(stderr, "convoy-station: joystick back (dead-man released): sending again\n");
+      }
+      joy_state_ = state;
+    }
   }
 
   // stdin is read with read(2) into our own buffer: every complete line is handled,
@@ -154,17 +208,22 @@ class Station {
   }
 
   // Until --duration, quit, or (without a duration) the end of input.
+  // With a joystick, the end of input does not end it (the joystick drives).
   void run(double duration, bool json) {
     const auto t0 = std::chrono::steady_clock::now();
-    double next_send = 0.0, next_show = 0.0;
+    double next_send = 0.0, next_show = 0.0, last_send = -1.0;
     while (!quit_) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (duration > 0.0 && t >= duration) break;
-      if (duration <= 0.0 && input_closed_) break;
+      if (duration <= 0.0 && input_closed_ && !joystick_) break;
       take_states();
-      if (t >= next_send) {
+      // A stop goes out at once, but never two within 0.2 s: with the re-sends, at most
+      // 5 commands a second, inside truck 1's rate limit (10 a second), which would
+      // refuse a stop above it and keep the previous command.
+      if (t >= next_send || (urgent() && t >= last_send + 0.2)) {
         next_send = t + 0.5;
+        last_send = t;
         send();
       }
       if (!json && t >= next_show) {
@@ -187,8 +246,9 @@ class Station {
                         {"mission", s.mission_seq},
                         {"age_ms", static_cast<double>(realtime_ns() - last_seen_.at(truck)) * 1e-6}});
     }
-    std::printf("%s\n",
-                nlohmann::json{{"trucks", trucks}, {"bad_lines", bad_lines_}, {"commands_sent", seq_}}.dump().c_str());
+    nlohmann::json out{{"trucks", trucks}, {"bad_lines", bad_lines_}, {"commands_sent", seq_}};
+    if (joystick_) out["joystick"] = station::to_string(joy_state_);
+    std::printf("%s\n", out.dump().c_str());
   }
 
  private:
@@ -204,6 +264,12 @@ class Station {
     }
     if (q) {
       quit_ = true;
+      return;
+    }
+    if (joystick_) {
+      ++bad_lines_;
+      std::fprintf(stderr, "convoy-station: '%s' ignored: the joystick drives truck 1 (--joystick); stdin takes quit only\n",
+                   line.c_str());
       return;
     }
     cmd_ = next;
@@ -222,8 +288,18 @@ class Station {
     }
   }
 
+  bool urgent() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return urgent_;
+  }
+
   void send() {
     std::lock_guard<std::mutex> lock(mu_);
+    urgent_ = false;
+    if (joystick_ && joy_state_ == station::JoystickMap::State::kLost) {
+      if (lost_stop_sent_) return;  // silence: truck 1's station timeout stops it
+      lost_stop_sent_ = true;       // the command is the map's stop
+    }
     cmd_.seq = seq_;
     cmd_.sample_time_ns = realtime_ns();
     (void)link_.publish(cmd_);
@@ -231,8 +307,13 @@ class Station {
 
   void show(double t) {
     std::lock_guard<std::mutex> lock(mu_);
-    std::printf("t=%6.1f s  command: %s %.2f m/s%s\n", t, cmd_.kind == 1 ? "joystick" : "target", cmd_.target_speed,
-                cmd_.waypoints.empty() ? "" : (" on " + std::to_string(cmd_.waypoints.size()) + " waypoints").c_str());
+    std::printf("t=%6.1f s  command: %s %.2f m/s%s%s\n", t, cmd_.kind == 1 ? "joystick" : "target", cmd_.target_speed,
+                cmd_.waypoints.empty() ? "" : (" on " + std::to_string(cmd_.waypoints.size()) + " waypoints").c_str(),
+                joystick_ ? (" steer " + std::to_string(cmd_.steer) + " rad, joystick " +
+                             station::to_string(joy_state_) +
+                             (joy_state_ == station::JoystickMap::State::kLost ? " (silent)" : ""))
+                                .c_str()
+                          : "");
     for (const auto& [truck, s] : last_) {
       std::printf("  truck %2d  %-15s v %5.2f m/s  v_t %5.2f  (%8.2f, %8.2f)  s %8.1f m  age %5.0f ms%s%s\n", truck,
                   stack::to_string(static_cast<stack::RunMode>(s.mode)), s.speed, s.target_speed, s.px, s.py, s.path_s,
@@ -245,7 +326,11 @@ class Station {
 
   comms::DdsLink& link_;
   std::uint32_t convoy_id_;
+  bool joystick_;
   std::mutex mu_;
+  station::JoystickMap::State joy_state_ = station::JoystickMap::State::kWaiting;
+  bool urgent_ = false;          // a stop to send before the next re-send
+  bool lost_stop_sent_ = false;  // the joystick is lost and its stop went out
   comms::LeaderCmd cmd_;
   std::uint32_t seq_ = 1;
   std::atomic<bool> quit_{false}, input_closed_{false};
@@ -278,10 +363,43 @@ int main(int argc, char** argv) {
                              "command truck 1)")
                   ->capture_default_str();
   app.add_flag("--no-security", no_security, "DDS without authentication, access control or encryption")->excludes(sec);
+  std::string joystick, joystick_config = std::string(CONVOY_CONFIG_DIR) + "/joystick.yaml";
+  auto* joy = app.add_option("--joystick", joystick,
+                             "drive truck 1 with a gamepad: its evdev device (/dev/input/eventN), or auto (the first "
+                             "with the mapped axes and dead-man button)");
+  app.add_option("--joystick-config", joystick_config, "the joystick's mapping (axes, dead-man button, dead zone, timeout)")
+      ->capture_default_str()
+      ->needs(joy);
+  app.get_option("--speed")->excludes(joy);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  // The joystick before DDS: a wrong device or file is said at once, exit code 2.
+  station::JoystickMapping mapping;
+  std::unique_ptr<station::EvdevJoystick> pad;
+  if (!joystick.empty()) {
+    try {
+      mapping = station::load_joystick_config(joystick_config);
+      pad = joystick == "auto" ? station::EvdevJoystick::open_auto(mapping)
+                               : station::EvdevJoystick::open(joystick, mapping);
+    } catch (const config::ConfigError& e) {
+      std::fprintf(stderr, "convoy-station: %s\n", e.what());
+      return 2;
+    } catch (const station::JoystickError& e) {
+      // open_auto's messages begin with "--joystick auto:" themselves.
+      std::fprintf(stderr, "convoy-station: %s%s\n", joystick == "auto" ? "" : "--joystick ", e.what());
+      return 2;
+    }
+    std::fprintf(stderr,
+                 "convoy-station: joystick %s (%s): speed %s [%d, %d]%s, steer %s [%d, %d]%s, dead-man %s%s\n",
+                 pad->path().c_str(), pad->name().c_str(), station::abs_name(mapping.speed.code).c_str(),
+                 pad->speed_range().min, pad->speed_range().max, mapping.speed.inverted ? " inverted" : "",
+                 station::abs_name(mapping.steer.code).c_str(), pad->steer_range().min, pad->steer_range().max,
+                 mapping.steer.inverted ? " inverted" : "", station::key_name(mapping.deadman).c_str(),
+                 pad->deadman_held() ? " (held: release and press it to drive)" : "");
   }
 
   comms::LinkConfig lc;
@@ -318,10 +436,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "convoy-station: %s\n", e.what());
     return 2;
   }
-  Station station(*link, convoy_id, speed);
+  Station station(*link, convoy_id, speed, pad != nullptr);
   std::thread input([&] { station.read_input(); });
+  std::thread joy_reader;
+  std::unique_ptr<station::JoystickMap> map;
+  if (pad) {
+    map = std::make_unique<station::JoystickMap>(mapping, pad->speed_range(), pad->steer_range());
+    map->start(pad->speed_value(), pad->steer_value(), pad->deadman_held(), station::mono_s());
+    joy_reader = std::thread([&] { station.read_joystick(*pad, *map, mapping.timeout_s); });
+  }
   station.run(duration, json);
   input.join();
+  if (joy_reader.joinable()) joy_reader.join();
   if (json) station.print_json();
   return 0;
 }

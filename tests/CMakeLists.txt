@@ -348,3 +348,12 @@ add_executable(test_joystick unit/test_joystick.cpp)
 target_link_libraries(test_joystick PRIVATE GTest::gtest_main convoy::joystick convoy::config convoy_alloc_counter
                       convoy_warnings)
 gtest_discover_tests(test_joystick PROPERTIES LABELS unit SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" DISCOVERY_TIMEOUT 60)
+# convoy-station --joystick: a device that is not there, and a bad mapping file, are
+# exit code 2 naming the path (and the file, line and key), before any DDS.
+add_test(NAME cli.station_joystick_missing COMMAND sh -c "$<TARGET_FILE:convoy-station> --no-security --joystick /dev/does-not-exist 2>&1; test $? -eq 2 && echo exit-2")
+set_tests_properties(cli.station_joystick_missing PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "^convoy-station: --joystick /dev/does-not-exist: cannot open \\(No such file or directory\\)\nexit-2\n$")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_joystick.yaml "speed: {axis: ABS_Y, inverted: true, full_speed: 2}\nsteer: {axis: ABS_RX, inverted: true, full_steer: 2}\ndeadman: BTN_TL\ndead_zone: 0.1\ntimeout_s: 0.5\n")
+add_test(NAME cli.station_joystick_bad_config COMMAND sh -c "$<TARGET_FILE:convoy-station> --no-security --joystick /dev/does-not-exist --joystick-config ${CMAKE_CURRENT_BINARY_DIR}/bad_joystick.yaml 2>&1; test $? -eq 2 && echo exit-2")
+set_tests_properties(cli.station_joystick_bad_config PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "bad_joystick.yaml:2: key 'steer.full_steer' = 2 is out of range; allowed \\[0.01, 0.8\\] rad\nexit-2")
