@@ -540,6 +540,14 @@ TEST(JoystickUinput, ARealDeviceDrivesStopsAndIsLostWhenUnplugged) {
   EXPECT_EQ(map.state(), State::kStopped);
   pad.send({key(BTN_TL, 1), syn()});
   (void)pump_until(*j, map, 1.0, [&] { return map.state() == State::kDriving; });
+  // A flood unread overflows the kernel's buffer (SYN_DROPPED): whatever was dropped,
+  // the state read after it is the device's last one.
+  for (int i = 0; i < 4000; ++i) pad.send({abs(ABS_Y, -(i % 30000)), abs(ABS_RX, i % 20000), syn()});
+  pad.send({abs(ABS_Y, -32768), abs(ABS_RX, -32768), syn()});
+  (void)pump_until(*j, map, 1.0, [&] { return map.state() == State::kDriving && map.command().steer > 0.44; });
+  EXPECT_EQ(map.state(), State::kDriving);
+  EXPECT_NEAR(map.command().speed, 2.0, kEps);
+  EXPECT_NEAR(map.command().steer, 0.45, kEps);
   pad.destroy();  // unplugged
   const auto r = pump_until(*j, map, 2.0, [&] { return map.state() == State::kLost; });
   EXPECT_TRUE(r.lost_now);

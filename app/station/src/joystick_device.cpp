@@ -54,6 +54,9 @@ std::unique_ptr<EvdevJoystick> EvdevJoystick::open(const std::string& path, cons
     throw JoystickError(who + ": has no " + key_name(m.deadman) + " (deadman)");
   }
   j->deadman_held_ = libevdev_get_event_value(j->dev_, EV_KEY, m.deadman) != 0;
+  j->speed_code_ = m.speed.code;
+  j->steer_code_ = m.steer.code;
+  j->deadman_code_ = m.deadman;
   return j;
 }
 
@@ -88,6 +91,10 @@ EvdevJoystick::~EvdevJoystick() {
 }
 
 EventSource::Read EvdevJoystick::next(input_event& ev, std::string& why) {
+  if (state_next_ < state_size_) {
+    ev = state_frame_[state_next_++];
+    return Read::kEvent;
+  }
   for (;;) {
     const int rc = libevdev_next_event(dev_, syncing_ ? LIBEVDEV_READ_FLAG_SYNC : LIBEVDEV_READ_FLAG_NORMAL, &ev);
     if (rc == LIBEVDEV_READ_STATUS_SUCCESS) return Read::kEvent;
@@ -97,8 +104,22 @@ EventSource::Read EvdevJoystick::next(input_event& ev, std::string& why) {
     }
     if (rc == -EAGAIN) {
       if (!syncing_) return Read::kNone;
-      syncing_ = false;  // the state is read: back to the event stream
-      continue;
+      syncing_ = false;  // the state is read: close it with one whole frame, then the stream
+      auto at = [](std::uint16_t type, std::uint16_t code, int value) {
+        input_event e{};
+        e.type = type;
+        e.code = code;
+        e.value = value;
+        return e;
+      };
+      state_frame_ = {at(EV_ABS, speed_code_, libevdev_get_event_value(dev_, EV_ABS, speed_code_)),
+                      at(EV_ABS, steer_code_, libevdev_get_event_value(dev_, EV_ABS, steer_code_)),
+                      at(EV_KEY, deadman_code_, libevdev_get_event_value(dev_, EV_KEY, deadman_code_)),
+                      at(EV_SYN, SYN_REPORT, 0)};
+      state_size_ = state_frame_.size();
+      state_next_ = 1;
+      ev = state_frame_[0];
+      return Read::kEvent;
     }
     if (rc == -EINTR) continue;
     why = path_ + ": " + std::strerror(-rc);

@@ -5,6 +5,7 @@
 // (joystick_map.hpp), which holds every decision.
 #include <linux/input.h>
 
+#include <array>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -44,8 +45,11 @@ class EvdevJoystick final : public EventSource {
   EvdevJoystick(const EvdevJoystick&) = delete;
   EvdevJoystick& operator=(const EvdevJoystick&) = delete;
 
-  // Reads through libevdev; after a SYN_DROPPED, the state libevdev re-reads from the
-  // device (LIBEVDEV_READ_FLAG_SYNC), as one frame closed by SYN_REPORT.
+  // Reads through libevdev. After a SYN_DROPPED, libevdev re-reads the device
+  // (LIBEVDEV_READ_FLAG_SYNC) and hands out what changed, with a SYN_REPORT only when
+  // something did; the events before the drop it had already taken are in its state but
+  // were never in a whole frame. So the re-read always ends with one frame of our own:
+  // the mapped axes' and the button's values as libevdev now holds them, then SYN_REPORT.
   Read next(input_event& ev, std::string& why) override;
   [[nodiscard]] int fd() const override { return fd_; }
 
@@ -63,6 +67,9 @@ class EvdevJoystick final : public EventSource {
   int fd_ = -1;
   ::libevdev* dev_ = nullptr;
   bool syncing_ = false;
+  std::uint16_t speed_code_ = 0, steer_code_ = 0, deadman_code_ = 0;
+  std::array<input_event, 4> state_frame_{};  // see next()
+  std::size_t state_next_ = 0, state_size_ = 0;
   std::string path_, name_;
   AxisRange speed_range_, steer_range_;
   std::int32_t speed_value_ = 0, steer_value_ = 0;

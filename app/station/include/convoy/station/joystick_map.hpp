@@ -6,8 +6,8 @@
 //
 // Frames: evdev groups events into frames closed by SYN_REPORT; values are taken only
 // when their frame closes. SYN_DROPPED (the kernel's buffer overflowed) throws away the
-// open frame and stops the truck until the next SYN_REPORT (libevdev then delivers the
-// device's current state as one frame, which is taken).
+// open frame and stops the truck until the next SYN_REPORT (the device reader then
+// hands over the device's current state as one frame, which is taken).
 //
 // The dead-man button: while it is not held the command is speed 0, steering 0.
 //
