@@ -49,6 +49,7 @@
 #include "convoy/stack/mode_machine.hpp"
 #include "convoy/station/joystick_config.hpp"
 #include "convoy/station/joystick_device.hpp"
+#include "convoy/station/send_policy.hpp"
 
 namespace {
 
@@ -165,10 +166,10 @@ class Station {
       cmd_.steer = c.steer;
       cmd_.waypoints.clear();
       if ((was_moving && c.speed == 0.0) || (state != joy_state_ && state != station::JoystickMap::State::kDriving)) {
-        urgent_ = true;
+        policy_.stop_now();
       }
       if (r.lost_now) {
-        lost_stop_sent_ = false;
+        policy_.lost();
         if (map.lost_by() == station::JoystickMap::Lost::kTimeout) {
           std::fprintf(stderr,
                        "convoy-station: joystick lost (no event for %.2f s with the dead-man held): sending one stop, then "
@@ -181,6 +182,7 @@ class Station {
                        r.why.c_str());
         }
       } else if (joy_state_ == station::JoystickMap::State::kLost && state != station::JoystickMap::State::kLost) {
+        policy_.back();
         std::fprintf(stderr, "convoy-station: joystick back (dead-man released): sending again\n");
       }
       joy_state_ = state;
@@ -211,21 +213,14 @@ class Station {
   // With a joystick, the end of input does not end it (the joystick drives).
   void run(double duration, bool json) {
     const auto t0 = std::chrono::steady_clock::now();
-    double next_send = 0.0, next_show = 0.0, last_send = -1.0;
+    double next_show = 0.0;
     while (!quit_) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (duration > 0.0 && t >= duration) break;
       if (duration <= 0.0 && input_closed_ && !joystick_) break;
       take_states();
-      // A stop goes out at once, but never two within 0.2 s: with the re-sends, at most
-      // 5 commands a second, inside truck 1's rate limit (10 a second), which would
-      // refuse a stop above it and keep the previous command.
-      if (t >= next_send || (urgent() && t >= last_send + 0.2)) {
-        next_send = t + 0.5;
-        last_send = t;
-        send();
-      }
+      send(t);  // when station::SendPolicy says so
       if (!json && t >= next_show) {
         next_show = t + 1.0;
         show(t);
@@ -288,18 +283,9 @@ class Station {
     }
   }
 
-  bool urgent() {
+  void send(double t) {
     std::lock_guard<std::mutex> lock(mu_);
-    return urgent_;
-  }
-
-  void send() {
-    std::lock_guard<std::mutex> lock(mu_);
-    urgent_ = false;
-    if (joystick_ && joy_state_ == station::JoystickMap::State::kLost) {
-      if (lost_stop_sent_) return;  // silence: truck 1's station timeout stops it
-      lost_stop_sent_ = true;       // the command is the map's stop
-    }
+    if (!policy_.due(t)) return;
     cmd_.seq = seq_;
     cmd_.sample_time_ns = realtime_ns();
     (void)link_.publish(cmd_);
@@ -329,8 +315,7 @@ class Station {
   bool joystick_;
   std::mutex mu_;
   station::JoystickMap::State joy_state_ = station::JoystickMap::State::kWaiting;
-  bool urgent_ = false;          // a stop to send before the next re-send
-  bool lost_stop_sent_ = false;  // the joystick is lost and its stop went out
+  station::SendPolicy policy_;
   comms::LeaderCmd cmd_;
   std::uint32_t seq_ = 1;
   std::atomic<bool> quit_{false}, input_closed_{false};

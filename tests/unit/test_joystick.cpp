@@ -35,6 +35,7 @@
 #include "convoy/station/joystick_config.hpp"
 #include "convoy/station/joystick_device.hpp"
 #include "convoy/station/joystick_map.hpp"
+#include "convoy/station/send_policy.hpp"
 
 namespace {
 
@@ -274,6 +275,60 @@ TEST(JoystickMap, AllocatesNothing) {
   }
   map.lose();
   EXPECT_EQ(counter.stop(), 0);
+}
+
+// ---- When the station sends ----
+
+using convoy::station::SendPolicy;
+
+// The station's loop: every 50 ms. Returns the send times in [from, to).
+std::vector<double> sends(SendPolicy& p, double from, double to) {
+  std::vector<double> out;
+  for (int i = static_cast<int>(from * 20.0 + 0.5); i < static_cast<int>(to * 20.0 + 0.5); ++i) {
+    const double t = i * 0.05;
+    if (p.due(t)) out.push_back(t);
+  }
+  return out;
+}
+
+TEST(StationSendPolicy, ResendsTwiceASecondAndAStopAtOnceWithinTheTrucksRateLimit) {
+  SendPolicy p;
+  EXPECT_EQ(sends(p, 0.0, 2.0).size(), 4u);  // 0, 0.5, 1.0, 1.5
+  // A stop right after a re-send waits for the 0.2 s gap, then goes at once.
+  ASSERT_TRUE(p.due(2.0));
+  p.stop_now();
+  EXPECT_FALSE(p.due(2.1));
+  EXPECT_TRUE(p.due(2.21));
+  EXPECT_FALSE(p.due(2.5));  // the re-send counts from the stop
+  EXPECT_TRUE(p.due(2.75));
+  // An operator pumping the dead-man 20 times a second: never more than 5 a second,
+  // half of truck 1's 10 (a refused stop would leave it on its last command).
+  std::vector<double> t;
+  for (int i = 60; i < 160; ++i) {
+    p.stop_now();
+    if (p.due(i * 0.05)) t.push_back(i * 0.05);
+  }
+  EXPECT_GE(t.size(), 20u);  // every 0.2 s, or the 50 ms tick after it
+  EXPECT_LE(t.size(), 25u);
+  for (std::size_t k = 1; k < t.size(); ++k) EXPECT_GE(t[k] - t[k - 1], 0.2 - 1e-9);
+}
+
+TEST(StationSendPolicy, ALostJoystickSendsOneStopAtOnceThenNothing) {
+  SendPolicy p;
+  (void)sends(p, 0.0, 1.0);
+  p.lost();
+  EXPECT_FALSE(p.silent());
+  const auto after = sends(p, 1.0, 10.0);
+  ASSERT_EQ(after.size(), 1u);
+  EXPECT_NEAR(after[0], 1.0, 1e-9);
+  EXPECT_TRUE(p.silent());
+  // Taken again (the dead-man released after a timeout): re-sends as before.
+  p.back();
+  EXPECT_FALSE(p.silent());
+  EXPECT_EQ(sends(p, 10.0, 12.0).size(), 4u);
+  // Lost again: one stop again.
+  p.lost();
+  EXPECT_EQ(sends(p, 12.0, 20.0).size(), 1u);
 }
 
 // ---- The file ----
