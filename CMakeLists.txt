@@ -73,7 +73,7 @@ add_subdirectory(systemd)
 
 include(GNUInstallDirs)
 # FULL: the same directory the systemd unit names (/etc with prefix /usr).
-install(FILES config/truck.yaml config/controller.yaml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy)
+install(FILES config/truck.yaml config/controller.yaml config/joystick.yaml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy)
 install(DIRECTORY config/scenarios config/dds DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy)
 
 if(CONVOY_BUILD_TESTS)
