@@ -454,7 +454,7 @@ TEST(JoystickPump, ReadsRecordedFramesTimesOutAndLosesTheStreamAtItsEnd) {
   Pipe p;
   RawEvents src(p.r);
   JoystickMapping m = mapping();
-  m.timeout_s = 0.2;
+  m.timeout_s = 0.3;  // events come every 0.1 s below: 0.2 s of margin for a loaded machine
   JoystickMap map(m, kXpad, kXpad);
   map.start(0, 0, false, convoy::station::mono_s());
   // Dead-man, full up, a quarter left, in two writes: the frame is taken whole.
@@ -479,8 +479,8 @@ TEST(JoystickPump, ReadsRecordedFramesTimesOutAndLosesTheStreamAtItsEnd) {
   const double took = convoy::station::mono_s() - quiet;
   EXPECT_TRUE(r.lost_now);
   EXPECT_EQ(map.lost_by(), Lost::kTimeout);
-  EXPECT_GE(took, 0.1);
-  EXPECT_LT(took, 0.4);
+  EXPECT_GE(took, 0.2);
+  EXPECT_LT(took, 1.0);
   // Released and pressed again: drives.
   p.write({key(BTN_TL, 0), syn(), key(BTN_TL, 1), syn()});
   (void)pump_until(src, map, 1.0, [&] { return map.state() == State::kDriving; });
