@@ -97,7 +97,7 @@ set(CPACK_STRIP_FILES ON)
 file(GLOB_RECURSE convoy_etc_files RELATIVE ${PROJECT_SOURCE_DIR}/config ${PROJECT_SOURCE_DIR}/config/scenarios/*
      ${PROJECT_SOURCE_DIR}/config/dds/*)
 set(convoy_conffiles "")
-foreach(f truck.yaml controller.yaml ${convoy_etc_files})
+foreach(f truck.yaml controller.yaml joystick.yaml ${convoy_etc_files})
   string(APPEND convoy_conffiles "${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy/${f}\n")
 endforeach()
 file(WRITE ${CMAKE_BINARY_DIR}/deb/conffiles "${convoy_conffiles}")

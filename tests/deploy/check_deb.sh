@@ -44,6 +44,18 @@ mapfile -t units < <(cd "$root/usr/lib/systemd/system" && ls -- *.service)
 for f in /usr/lib/systemd/system/*.target /usr/lib/systemd/system/*.slice /usr/lib/systemd/system/*.socket; do
   [[ -e $root/usr/lib/systemd/system/${f##*/} ]] || cp -- "$f" "$root/usr/lib/systemd/system/"
 done
+# Programs the units run that other packages bring (ip from iproute2): present on this
+# host, from a package the .deb depends on, copied in.
+while IFS= read -r exe; do
+  [[ -e $root$exe ]] && continue
+  # merged /usr: dpkg may know /usr/sbin/ip as /sbin/ip
+  owner=$(dpkg -S "$exe" 2>/dev/null || dpkg -S "${exe#/usr}" 2>/dev/null) ||
+    fail "a unit runs $exe, which no package on this host has"
+  owner=${owner%%:*}
+  grep -qw "$owner" <<<"$depends" || fail "a unit runs $exe from $owner, which Depends does not name"
+  mkdir -p "$root${exe%/*}"
+  cp -L -- "$exe" "$root$exe"
+done < <(sed -n 's/^Exec[A-Za-z]*=[-@+!:]*\([^ ]*\).*/\1/p' "$root"/usr/lib/systemd/system/*.service | grep '^/' | sort -u)
 out=$(systemd-analyze verify --root="$root" "${units[@]}" 2>&1) || fail "systemd-analyze verify failed: $out"
 [[ -z $out ]] || fail "systemd-analyze verify: $out"
 
