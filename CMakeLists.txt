@@ -75,8 +75,9 @@ include(GNUInstallDirs)
 # FULL: the same directory the systemd unit names (/etc with prefix /usr).
 install(FILES config/truck.yaml config/controller.yaml config/joystick.yaml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy)
 install(DIRECTORY config/scenarios config/dds DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/convoy)
-# The keys tool a field team runs once per convoy (README, Security and time).
-install(PROGRAMS toolchain/convoy-keys DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The tools a field team runs once per convoy: the DDS keys (README, Security and time)
+# and each truck's files for convoyd@<i>.service.
+install(PROGRAMS toolchain/convoy-keys toolchain/convoy-truck-config DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The .deb (cpack --config build/default/CPackConfig.cmake, or `cmake --build build/default
 # --target package`): what `cmake --install` installs, under prefix /usr (the default

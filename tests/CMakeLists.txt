@@ -317,6 +317,9 @@ set_tests_properties(systemd.security_exposure PROPERTIES LABELS cli)
 # Depends, conffiles, the binaries run, every unit verified there (label deploy).
 add_test(NAME deploy.deb COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_deb.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(deploy.deb PROPERTIES LABELS deploy TIMEOUT 300)
+add_test(NAME deploy.truck_config COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_truck_config.sh ${PROJECT_SOURCE_DIR}
+         $<TARGET_FILE:convoyd>)
+set_tests_properties(deploy.truck_config PROPERTIES LABELS deploy)
 
 # The MicroStrain MIP IMU: parser, decoder and encoder; the serial driver and the
 # simulated IMU on a pty, end to end, with the allocation proof of SerialImu::read.

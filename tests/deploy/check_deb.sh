@@ -20,7 +20,7 @@ dpkg-deb -x "$deb" "$root"
 dpkg-deb -e "$deb" "$work/control"
 
 for f in usr/bin/convoyd usr/bin/convoy-sim usr/bin/convoy-launch usr/bin/convoy-station usr/bin/convoy-log \
-         usr/bin/convoy-can usr/bin/convoy-keys etc/convoy/truck.yaml etc/convoy/controller.yaml \
+         usr/bin/convoy-can usr/bin/convoy-keys usr/bin/convoy-truck-config etc/convoy/truck.yaml etc/convoy/controller.yaml \
          etc/convoy/dds/mesh.xml etc/convoy/scenarios/infinity.yaml usr/lib/sysusers.d/convoy.conf; do
   [[ -e $root/$f ]] || fail "$f is not in the package"
 done
