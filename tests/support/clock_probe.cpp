@@ -8,7 +8,8 @@
 // `clock_probe wait`: how long [ns of CLOCK_MONOTONIC] a pthread_cond_timedwait on a
 // default (CLOCK_REALTIME) condition variable with a deadline 0.2 s after a
 // clock_gettime(CLOCK_REALTIME) took, as Cyclone DDS waits, and a
-// std::condition_variable::wait_until(system_clock::now() + 0.2 s): one line of two.
+// std::condition_variable::wait_until(system_clock::now() + 0.2 s), and on a CLOCK_MONOTONIC
+// condition variable with a deadline 0.2 s ahead on that clock: one line of three.
 #include <sys/time.h>
 #include <time.h>
 
@@ -58,7 +59,30 @@ int waits() {
   while (cv.wait_until(lock, until) != std::cv_status::timeout) {
   }
   const std::int64_t cv_ns = read(CLOCK_MONOTONIC) - t0;
-  std::printf("%lld %lld\n", static_cast<long long>(cond_ns), static_cast<long long>(cv_ns));
+
+  // A CLOCK_MONOTONIC condition variable (pthread_condattr_setclock): its deadline is not shifted.
+  pthread_condattr_t attr;
+  pthread_condattr_init(&attr);
+  pthread_condattr_setclock(&attr, CLOCK_MONOTONIC);
+  pthread_cond_t mc;
+  pthread_cond_init(&mc, &attr);
+  pthread_condattr_destroy(&attr);
+  timespec mono_deadline{};
+  clock_gettime(CLOCK_MONOTONIC, &mono_deadline);
+  mono_deadline.tv_nsec += 200000000;
+  if (mono_deadline.tv_nsec >= 1000000000) {
+    mono_deadline.tv_nsec -= 1000000000;
+    ++mono_deadline.tv_sec;
+  }
+  t0 = read(CLOCK_MONOTONIC);
+  pthread_mutex_lock(&m);
+  while (pthread_cond_timedwait(&mc, &m, &mono_deadline) == 0) {
+  }
+  pthread_mutex_unlock(&m);
+  const std::int64_t mono_ns = read(CLOCK_MONOTONIC) - t0;
+  pthread_cond_destroy(&mc);
+  std::printf("%lld %lld %lld\n", static_cast<long long>(cond_ns), static_cast<long long>(cv_ns),
+              static_cast<long long>(mono_ns));
   return 0;
 }
 

@@ -230,13 +230,82 @@ time_t time(time_t* out) {
   return ts.tv_sec;
 }
 
-/* glibc (2.25 and later) keeps a condition variable's clock in bit 1 of __wrefs: set for
- * CLOCK_MONOTONIC. A CLOCK_REALTIME deadline was computed on the shifted clock: waited
- * for on the kernel's, unshifted. pthread_cond_clockwait is glibc's own (2.30 and later),
- * not interposed here. A deadline with bad nanoseconds goes as it came (EINVAL). */
+/* Which condition variables wait on CLOCK_MONOTONIC: those pthread_cond_init made with
+ * an attribute saying so (pthread_condattr_getclock, the public interface; a glibc
+ * internal bit was tried first and broke when a glibc update reused it). Others, static
+ * initialisers included, are CLOCK_REALTIME. (glibc's bit 1 of __wrefs, read here
+ * before, took some CLOCK_REALTIME condition variable of a process with DDS Security for
+ * a CLOCK_MONOTONIC one after glibc 2.36-9+deb12u15: a realtime deadline waited for on
+ * the monotonic clock never came, and the handshake stalled.) A fixed open-addressing
+ * table of their addresses, lock-free; TOMB marks a destroyed one. */
+#define MONO_SLOTS 4096u
+#define TOMB ((pthread_cond_t*)1)
+static pthread_cond_t* mono_conds[MONO_SLOTS];
+typedef int (*cond_init_fn)(pthread_cond_t*, const pthread_condattr_t*);
+typedef int (*cond_destroy_fn)(pthread_cond_t*);
+
+static size_t mono_slot(const pthread_cond_t* c) {
+  uint64_t x = (uint64_t)(uintptr_t)c;
+  x ^= x >> 33;
+  x *= 0xff51afd7ed558ccdull;
+  x ^= x >> 33;
+  return (size_t)(x & (MONO_SLOTS - 1u));
+}
+static int mono_has(const pthread_cond_t* c) {
+  for (size_t k = 0, i = mono_slot(c); k < MONO_SLOTS; ++k, i = (i + 1u) & (MONO_SLOTS - 1u)) {
+    pthread_cond_t* v = __atomic_load_n(&mono_conds[i], __ATOMIC_ACQUIRE);
+    if (v == c) return 1;
+    if (v == NULL) return 0;
+  }
+  return 0;
+}
+static void mono_remove(const pthread_cond_t* c) {
+  for (size_t k = 0, i = mono_slot(c); k < MONO_SLOTS; ++k, i = (i + 1u) & (MONO_SLOTS - 1u)) {
+    pthread_cond_t* v = __atomic_load_n(&mono_conds[i], __ATOMIC_ACQUIRE);
+    if (v == NULL) return;
+    if (v == c) {
+      __atomic_store_n(&mono_conds[i], TOMB, __ATOMIC_RELEASE);
+      return;
+    }
+  }
+}
+static void mono_add(pthread_cond_t* c) {
+  if (mono_has(c)) return;
+  for (size_t k = 0, i = mono_slot(c); k < MONO_SLOTS; ++k, i = (i + 1u) & (MONO_SLOTS - 1u)) {
+    pthread_cond_t* v = __atomic_load_n(&mono_conds[i], __ATOMIC_ACQUIRE);
+    if ((v == NULL || v == TOMB) && __atomic_compare_exchange_n(&mono_conds[i], &v, c, 0, __ATOMIC_ACQ_REL, __ATOMIC_ACQUIRE)) {
+      return;
+    }
+  }
+  say("clock_shift: more than 4096 CLOCK_MONOTONIC condition variables at once\n");
+  _exit(2);  /* a wait on an unknown one would be shifted wrongly: never run on */
+}
+
+int pthread_cond_init(pthread_cond_t* cond, const pthread_condattr_t* attr) {
+  cond_init_fn f;
+  resolve("pthread_cond_init", &f, sizeof f);
+  const int r = f(cond, attr);
+  clockid_t clock = CLOCK_REALTIME;
+  if (r == 0 && attr != NULL && pthread_condattr_getclock(attr, &clock) == 0 && clock == CLOCK_MONOTONIC) {
+    mono_add(cond);
+  } else if (r == 0) {
+    mono_remove(cond);
+  }
+  return r;
+}
+
+int pthread_cond_destroy(pthread_cond_t* cond) {
+  cond_destroy_fn f;
+  resolve("pthread_cond_destroy", &f, sizeof f);
+  mono_remove(cond);
+  return f(cond);
+}
+
+/* A CLOCK_REALTIME deadline was computed on the shifted clock: waited for on the
+ * kernel's, unshifted. pthread_cond_clockwait is glibc's own (2.30 and later), not
+ * interposed here. A deadline with bad nanoseconds goes as it came (EINVAL). */
 int pthread_cond_timedwait(pthread_cond_t* cond, pthread_mutex_t* mutex, const struct timespec* abstime) {
-  const unsigned flags = __atomic_load_n(&cond->__data.__wrefs, __ATOMIC_RELAXED);
-  if ((flags & 2u) != 0) return pthread_cond_clockwait(cond, mutex, CLOCK_MONOTONIC, abstime);
+  if (mono_has(cond)) return pthread_cond_clockwait(cond, mutex, CLOCK_MONOTONIC, abstime);
   struct timespec t = *abstime;
   if (t.tv_nsec >= 0 && t.tv_nsec < NS_PER_S) shift_timespec(&t, -shift_ns());
   return pthread_cond_clockwait(cond, mutex, CLOCK_REALTIME, &t);

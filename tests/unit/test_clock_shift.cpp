@@ -128,8 +128,12 @@ TEST(ClockShift, RealtimeDeadlinesOfConditionVariablesAreOnTheShiftedClock) {
         "LD_PRELOAD=" + std::string(CLOCK_SHIFT_LIBRARY) + " CONVOY_CLOCK_SHIFT=" + shift + " " + CLOCK_PROBE_PATH, "wait");
     ASSERT_EQ(out.exit_code, 0) << out.err;
     std::istringstream in(out.out);
-    std::int64_t cond_ns = 0, cv_ns = 0;
-    ASSERT_TRUE(in >> cond_ns >> cv_ns) << out.out;
+    std::int64_t cond_ns = 0, cv_ns = 0, mono_ns = 0;
+    ASSERT_TRUE(in >> cond_ns >> cv_ns >> mono_ns) << out.out;
+    // A CLOCK_MONOTONIC condition variable's deadline stands: the library tells the two
+    // kinds apart by what pthread_cond_init was given (clock_shift.c says why).
+    EXPECT_GE(mono_ns, 190'000'000) << "CLOCK_MONOTONIC condition variable, shift " << shift;
+    EXPECT_LE(mono_ns, 700'000'000) << "CLOCK_MONOTONIC condition variable, shift " << shift;
     EXPECT_GE(cond_ns, 190'000'000) << "pthread_cond_timedwait, shift " << shift;
     EXPECT_LE(cond_ns, 700'000'000) << "pthread_cond_timedwait, shift " << shift;
     EXPECT_GE(cv_ns, 190'000'000) << "std::condition_variable::wait_until, shift " << shift;
