@@ -12,19 +12,12 @@
 
 #include "convoy/comms/dds_link.hpp"  // CommsError
 #include "convoy/comms/odometry_link.hpp"  // kMaxRosDomain
+#include "dds_util.hpp"
 
 namespace convoy::comms::ros_dds {
 
-inline std::int64_t mono_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-struct QosDeleter {
-  void operator()(dds_qos_t* q) const { dds_delete_qos(q); }
-};
-using Qos = std::unique_ptr<dds_qos_t, QosDeleter>;
+using dds::mono_ns;
+using dds::Qos;
 
 // Inline XML can be long: error messages quote its start.
 inline std::string quoted_config(const std::string& uri) {

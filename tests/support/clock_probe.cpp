@@ -34,16 +34,22 @@ std::int64_t read(clockid_t clock) {
   return ns(ts);
 }
 
+// 0.2 s from now on `clock`, as a deadline.
+timespec in_200ms(clockid_t clock) {
+  timespec t{};
+  clock_gettime(clock, &t);
+  t.tv_nsec += 200000000;
+  if (t.tv_nsec >= 1000000000) {
+    t.tv_nsec -= 1000000000;
+    ++t.tv_sec;
+  }
+  return t;
+}
+
 int waits() {
   pthread_mutex_t m = PTHREAD_MUTEX_INITIALIZER;
   pthread_cond_t c = PTHREAD_COND_INITIALIZER;
-  timespec deadline{};
-  clock_gettime(CLOCK_REALTIME, &deadline);
-  deadline.tv_nsec += 200000000;
-  if (deadline.tv_nsec >= 1000000000) {
-    deadline.tv_nsec -= 1000000000;
-    ++deadline.tv_sec;
-  }
+  const timespec deadline = in_200ms(CLOCK_REALTIME);
   std::int64_t t0 = read(CLOCK_MONOTONIC);
   pthread_mutex_lock(&m);
   while (pthread_cond_timedwait(&c, &m, &deadline) == 0) {
@@ -67,13 +73,7 @@ int waits() {
   pthread_cond_t mc;
   pthread_cond_init(&mc, &attr);
   pthread_condattr_destroy(&attr);
-  timespec mono_deadline{};
-  clock_gettime(CLOCK_MONOTONIC, &mono_deadline);
-  mono_deadline.tv_nsec += 200000000;
-  if (mono_deadline.tv_nsec >= 1000000000) {
-    mono_deadline.tv_nsec -= 1000000000;
-    ++mono_deadline.tv_sec;
-  }
+  const timespec mono_deadline = in_200ms(CLOCK_MONOTONIC);
   t0 = read(CLOCK_MONOTONIC);
   pthread_mutex_lock(&m);
   while (pthread_cond_timedwait(&mc, &m, &mono_deadline) == 0) {
