@@ -3,6 +3,8 @@
 //   convoy-sim run SCENARIO.yaml [--controller convoy|base] [--trucks L] [--seed S]
 //                  [--speed V] [--out DIR] [--json] [--no-timing] [--config FILE]
 //   convoy-sim table [--json] [--out DIR] [--seed S] [--no-timing] [--config FILE]
+//   convoy-sim sweep SCENARIO.yaml --speeds 4,5,6,7,8 [--trucks L] [--seed S] [--out DIR]
+//                    [--json] [--no-timing]
 //   convoy-sim faults [--json] [--seed S] [--no-timing] [--scenarios DIR]
 //   (all also take --config FILE and --truck-config FILE: the truck policy,
 //   config/truck.yaml by default)
@@ -10,6 +12,7 @@
 // Exit codes: 0 ok (faults: every row passed), 1 a fault row failed, 2 bad input
 // (scenario, config, options).
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -171,6 +174,54 @@ void run_table(const std::string& scen_dir, const RunArgs& a, const sim::SimPara
   }
 }
 
+// One scenario at several target speeds, both controllers (base first), each beside a
+// single truck with the same controller on the same course at the same speed: speed_ratio = the convoy's mean speed
+// over that truck's (the paper's average-speed comparison, section 6).
+void run_sweep(const std::vector<double>& speeds, const RunArgs& a, const sim::SimParams& params) {
+  const sim::Scenario sc = sim::load_scenario(a.scenario_file);
+  nlohmann::ordered_json all = nlohmann::ordered_json::array();
+  std::vector<std::string> lines;
+  lines.push_back("| v_t [m/s] | controller | e_m1 [m] | e_m2 [m] | min gap [m] | collisions | mean speed [m/s] | single truck [m/s] | speed ratio |");
+  lines.push_back("|---|---|---|---|---|---|---|---|---|");
+  for (const double v : speeds) {
+    for (int c = 0; c < 2; ++c) {
+      sim::RunOptions o;
+      o.controller = c == 0 ? sim::ControllerKind::kBase : sim::ControllerKind::kConvoy;
+      sim::RunOptions single = o;  // the same controller, alone on the course
+      single.trucks = 1;
+      single.seed = a.seed;
+      single.speed = v;
+      const sim::RunResult alone = sim::run(sc, params, single);
+      o.trucks = a.trucks;
+      o.seed = a.seed;
+      o.speed = v;
+      o.record = !a.out_dir.empty();
+      const sim::RunResult r = sim::run(sc, params, o);
+      const double ratio = alone.mean_speed > 0.0 ? r.mean_speed / alone.mean_speed : std::nan("");
+      nlohmann::ordered_json j = sim::to_json(r, !a.no_timing);
+      j["single_truck_mean_speed"] = alone.mean_speed;
+      j["speed_ratio"] = std::isfinite(ratio) ? nlohmann::ordered_json(ratio) : nlohmann::ordered_json(nullptr);
+      all.push_back(j);
+      char buf[512];
+      std::snprintf(buf, sizeof buf, "| %.1f | %s | %.3f | %.3f | %.2f | %d | %.2f | %.2f | %.3f |", v, r.controller.c_str(),
+                    r.em1_mean, r.em2_mean, r.min_gap_m, r.collisions, r.mean_speed, alone.mean_speed, ratio);
+      lines.push_back(buf);
+      if (!a.out_dir.empty()) {
+        char dir[64];
+        std::snprintf(dir, sizeof dir, "/%s-%g", r.controller.c_str(), v);
+        (void)sim::write_outputs(a.out_dir + dir, sc, r);
+      }
+    }
+  }
+  if (a.json) {
+    std::cout << all.dump() << "\n";
+  } else {
+    std::printf("%s, %d trucks, seed %llu\n", sc.name.c_str(), a.trucks > 0 ? a.trucks : sc.trucks,
+                static_cast<unsigned long long>(a.seed));
+    for (const auto& l : lines) std::printf("%s\n", l.c_str());
+  }
+}
+
 // The fault campaign: each scenario of the folder, run and checked. True when every row passed.
 bool run_faults(const std::string& dir, const RunArgs& a, const sim::SimParams& params) {
   // Every file is read before the first run, so a bad one is exit code 2 at once.
@@ -241,6 +292,19 @@ int main(int argc, char** argv) {
       ->check(runtime::writable_dir());
   table->add_option("--seed", args.seed, "random seed")->check(runtime::whole_in(0, 1ull << 53));
   table->add_flag("--no-timing", args.no_timing, "leave out wall-clock figures");
+  auto* sweep = app.add_subcommand("sweep", "one scenario at several target speeds, both controllers, with speed_ratio");
+  std::vector<double> speeds;
+  sweep->add_option("scenario", args.scenario_file, "scenario YAML")->required();
+  sweep->add_option("--speeds", speeds, "target speeds [m/s], comma separated (e.g. 4,5,6,7,8)")
+      ->required()
+      ->delimiter(',')
+      ->check(runtime::finite_in(0.0, 12.0, "m/s"));
+  sweep->add_option("--trucks", args.trucks, "number of trucks (default: the scenario's)")->check(CLI::Range(1, 100));
+  sweep->add_option("--seed", args.seed, "random seed")->check(runtime::whole_in(0, 1ull << 53));
+  sweep->add_option("--out", args.out_dir, "write each run's CSV and pictures under DIR/<controller>-<speed>/")
+      ->check(runtime::writable_dir());
+  sweep->add_flag("--json", args.json, "print a JSON array, one object per speed and controller");
+  sweep->add_flag("--no-timing", args.no_timing, "leave out wall-clock figures");
   auto* faults = app.add_subcommand("faults", "the fault campaign: every scenario of a folder, run and checked");
   std::string fault_dir = config::default_config_dir() + "/scenarios/faults";
   faults->add_option("--scenarios", fault_dir, "folder of fault scenarios, each with a check section")
@@ -267,6 +331,13 @@ int main(int argc, char** argv) {
   }
 
   if (args.no_planner) params.controller.planner.enabled = false;
+  for (const double v : speeds) {
+    if (v > params.controller.vehicle.speed_max) {
+      std::fprintf(stderr, "convoy-sim: --speeds %g is above vehicle.speed_max %g of %s\n", v,
+                   params.controller.vehicle.speed_max, config.c_str());
+      return 2;
+    }
+  }
   if (args.speed > params.controller.vehicle.speed_max) {
     std::fprintf(stderr, "convoy-sim: --speed %g is above vehicle.speed_max %g of %s\n", args.speed,
                  params.controller.vehicle.speed_max, config.c_str());
@@ -276,6 +347,8 @@ int main(int argc, char** argv) {
   try {
     if (*run) {
       run_one(args, params);
+    } else if (*sweep) {
+      run_sweep(speeds, args, params);
     } else if (*faults) {
       return run_faults(fault_dir, args, params) ? 0 : 1;
     } else {

@@ -48,6 +48,7 @@ target_link_libraries(test_can_bus PRIVATE GTest::gtest_main convoy::can_bus con
                       Threads::Threads convoy_warnings)
 gtest_discover_tests(test_can_bus PROPERTIES LABELS unit SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" DISCOVERY_TIMEOUT 60)
 convoy_test(test_sim LABELS sim SOURCES unit/test_sim.cpp LIBS convoy::sim convoy::config)
+convoy_test(test_string_stability LABELS sim SOURCES unit/test_string_stability.cpp LIBS convoy::sim convoy::config)
 convoy_test(test_sim_planner LABELS sim SOURCES unit/test_sim_planner.cpp LIBS convoy::sim convoy::config)
 # The SVG plots (app/plot): ticks, labels, broken lines, escaping, well-formed XML, and
 # convoy-sim's map.svg and metrics.svg drawn through them.
@@ -99,6 +100,15 @@ convoy-station: waypoints: the path needs 20401 points[^\n]*
 add_test(NAME cli.sim_run_infinity_json COMMAND convoy-sim run ${PROJECT_SOURCE_DIR}/config/scenarios/infinity.yaml --json --no-timing)
 set_tests_properties(cli.sim_run_infinity_json PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "\"scenario\":\"infinity\",\"controller\":\"convoy\",\"trucks\":3,\"seed\":1")
+
+# convoy-sim sweep: each speed with both controllers, base first, each beside a single
+# truck on the course (speed_ratio), read with jq (toolchain/setup.sh installs it); a
+# speed above vehicle.speed_max is refused.
+add_test(NAME cli.sim_sweep_json COMMAND sh -c "$<TARGET_FILE:convoy-sim> sweep ${PROJECT_SOURCE_DIR}/config/scenarios/infinity.yaml --speeds 4,6 --json --no-timing | jq -e 'length == 4 and [.[].target_speed] == [4, 4, 6, 6] and [.[].controller] == [\"base\", \"convoy\", \"base\", \"convoy\"] and all(.[]; .speed_ratio > 0.9 and .speed_ratio < 1.1 and .single_truck_mean_speed > 0 and .collisions == 0)'")
+set_tests_properties(cli.sim_sweep_json PROPERTIES LABELS cli)
+add_test(NAME cli.sim_sweep_speed_above_max COMMAND sh -c "$<TARGET_FILE:convoy-sim> sweep ${PROJECT_SOURCE_DIR}/config/scenarios/infinity.yaml --speeds 5,11 2>&1; test $? -eq 2 && echo exit-2")
+set_tests_properties(cli.sim_sweep_speed_above_max PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "--speeds 11 is above vehicle.speed_max 10.*exit-2")
 
 # The fault campaign, convoy-sim faults, as a process: every row passes, a failing
 # criterion is exit code 1, a folder without a checked scenario exit code 2 (label faults).

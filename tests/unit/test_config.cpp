@@ -223,7 +223,7 @@ TEST(DuplicateKeys, ShippedFilesHaveNone) {
         << f.path();
     ++scenarios;
   }
-  EXPECT_EQ(scenarios, 11);  // the paper's eight and Algorithm 1's three
+  EXPECT_EQ(scenarios, 12);  // the paper's eight, Algorithm 1's three and string_stability
 }
 
 // Defaults in one place: the struct defaults in control/ are controller.yaml's values,

@@ -1,5 +1,6 @@
 // Scenario files: the shipped eight load; bad files are refused with file, line, key
 // and allowed values.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -44,7 +45,7 @@ TEST(Scenario, ShippedEnvironmentsLoadAndBuildPaths) {
     EXPECT_GT(path->length(), 50.0) << f.path();
     ++n;
   }
-  EXPECT_EQ(n, 11);  // the paper's eight and Algorithm 1's three
+  EXPECT_EQ(n, 12);  // the paper's eight, Algorithm 1's three and string_stability
 }
 
 TEST(Scenario, GoodMinimalFileParses) {
@@ -64,6 +65,38 @@ TEST(Scenario, SpeedProfileIsLinearInTimeAndHeldAtItsEnds) {
   EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(parse_scenario(kGood, "my.yaml"), 3.0), 4.0);
   EXPECT_NE(error_of(kGood + "speed_profile: [[2, 1.0], [1, 5.0]]\n").find("times must increase"), std::string::npos);
   EXPECT_NE(error_of(kGood + "speed_profile: [[2, 11.0]]\n").find("allowed [0, 10] m/s"), std::string::npos);
+}
+
+TEST(Scenario, ASinusoidalProfileIsTheMeanUntilFromThenTheSineThenTheMeanAgain) {
+  // kGood runs 10 s: the sine from 2 s to 8 s.
+  const auto sc = parse_scenario(
+      kGood + "leader_speed_profile: {mean: 5.0, amplitude: 1.0, frequency_hz: 0.25, from_s: 2, to_s: 8}\n", "my.yaml");
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(sc, 0.0), 5.0);
+  EXPECT_NEAR(convoy::sim::target_speed_at(sc, 2.0), 5.0, 1e-12);
+  EXPECT_NEAR(convoy::sim::target_speed_at(sc, 3.0), 6.0, 1e-3);  // a quarter period in: the top
+  EXPECT_NEAR(convoy::sim::target_speed_at(sc, 5.0), 4.0, 1e-3);  // three quarters: the bottom
+  for (double t = 2.0; t < 8.0; t += 0.0137) {
+    EXPECT_NEAR(convoy::sim::target_speed_at(sc, t), 5.0 + std::sin(2.0 * M_PI * 0.25 * (t - 2.0)), 5e-4) << t;
+  }
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(sc, 9.0), 5.0);
+  EXPECT_DOUBLE_EQ(convoy::sim::target_speed_at(sc, 100.0), 5.0);
+  // Without to_s it runs to the end of the run.
+  const auto open = parse_scenario(kGood + "speed_profile: {mean: 3, amplitude: 2, frequency_hz: 0.5}\n", "my.yaml");
+  EXPECT_NEAR(convoy::sim::target_speed_at(open, 9.5), 3.0 + 2.0 * std::sin(2.0 * M_PI * 0.5 * 9.5), 5e-4);
+}
+
+TEST(Scenario, ASinusoidalProfileOutOfRangeOrBackwardsIsRefusedNamingTheKey) {
+  const std::string key = "leader_speed_profile: ";
+  EXPECT_NE(error_of(kGood + key + "{mean: 9.5, amplitude: 1, frequency_hz: 0.2}\n").find("mean +- amplitude must stay within [0, 10] m/s"),
+            std::string::npos);
+  EXPECT_NE(error_of(kGood + key + "{mean: 0.5, amplitude: 1, frequency_hz: 0.2}\n").find("leader_speed_profile.amplitude"),
+            std::string::npos);
+  EXPECT_NE(error_of(kGood + key + "{mean: 5, amplitude: 1, frequency_hz: 0.2, from_s: 12}\n").find("from_s must come before"),
+            std::string::npos);
+  EXPECT_NE(error_of(kGood + key + "{mean: 5, amplitude: 1, frequency_hz: 0}\n").find("frequency_hz"), std::string::npos);
+  EXPECT_NE(error_of(kGood + key + "{mean: 5, amplitude: 1, frequency_hz: 0.2, phase: 1}\n").find("phase"), std::string::npos);
+  EXPECT_NE(error_of(kGood + key + "{mean: 5, frequency_hz: 0.2}\n").find("amplitude"), std::string::npos);
+  EXPECT_EQ(error_of(kGood + key + "{mean: 5, amplitude: 1, frequency_hz: 0.2}\n"), "");
 }
 
 TEST(Scenario, ErrorsNameFileLineKeyAndRange) {

@@ -27,6 +27,16 @@ nlohmann::ordered_json to_json(const RunResult& r, bool timing) {
   j["collision_log"] = r.collision_log;
   j["settle_time_s"] = r.settle_time_s >= 0 ? nlohmann::ordered_json(r.settle_time_s) : nlohmann::ordered_json(nullptr);
   j["mean_speed"] = r.mean_speed;
+  auto number_or_null = [](double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(nullptr); };
+  j["string_gain_max"] = number_or_null(r.string_gain_max);
+  j["speed_gain_max"] = number_or_null(r.speed_gain_max);
+  j["leader_amplitude_ratio"] = number_or_null(r.leader_amplitude_ratio);
+  j["excitation_hz"] = number_or_null(r.excitation_hz);
+  j["excitation_amplitude"] = number_or_null(r.excitation_amplitude);
+  j["string_gains"] = nlohmann::ordered_json::array();
+  for (double g : r.string_gains) j["string_gains"].push_back(number_or_null(g));
+  j["speed_gains"] = nlohmann::ordered_json::array();
+  for (double g : r.speed_gains) j["speed_gains"].push_back(number_or_null(g));
   j["fallbacks"] = r.fallbacks;
   j["planner_s"] = r.planner_s;
   j["planner_switches"] = r.planner_switches;

@@ -80,9 +80,38 @@ world::Ground ground_kind(const MapView& r, const std::string& s, const YAML::No
   r.fail(at, "ground kind '" + s + "' is unknown; allowed puddle, carpet, stones, broken_floor");
 }
 
-// A speed profile: [[t, v], ...], times increasing, speeds within [0, 10] m/s.
-std::vector<std::pair<double, double>> read_profile(const MapView& r, const char* name) {
+// A speed profile: [[t, v], ...], times increasing, speeds within [0, 10] m/s; or a
+// sinusoid {mean, amplitude, frequency_hz, from_s, to_s}: `mean` until from_s, then
+// mean + amplitude sin(2 pi f (t - from_s)) until to_s (default: for ever), `mean` after.
+// The sinusoid is kept as points kSineStepS apart (linear in between: within 5e-4 m/s of
+// the sine at 0.5 Hz and 1 m/s).
+constexpr double kSineStepS = 0.02;
+std::vector<std::pair<double, double>> read_profile(const MapView& r, const char* name, double duration_s) {
   std::vector<std::pair<double, double>> out;
+  if (r.has(name) && r.get(name).IsMap()) {
+    const MapView m = r.map(name);
+    m.allow_only({"mean", "amplitude", "frequency_hz", "from_s", "to_s"});
+    const double mean = m.number("mean", {0, 10, "m/s"});
+    const double amp = m.number("amplitude", {0, 10, "m/s"});
+    const double f = m.number("frequency_hz", {0.001, 10, "Hz"});
+    const double from = m.number_or("from_s", 0.0, {0, 3600, "s"});
+    const double to = std::min(duration_s, m.number_or("to_s", duration_s, {0, 3600, "s"}));
+    if (mean - amp < 0.0 || mean + amp > 10.0) {
+      m.fail(m.get("amplitude"), "key '" + m.key("amplitude") + "': mean +- amplitude must stay within [0, 10] m/s");
+    }
+    if (to <= from) {
+      r.fail(r.get(name), "key '" + r.key(name) + "': from_s must come before to_s and the run's end (duration_s)");
+    }
+    const auto steps = static_cast<long>(std::ceil((to - from) / kSineStepS));
+    out.reserve(static_cast<std::size_t>(steps) + 2);
+    for (long k = 0; k <= steps; ++k) {
+      const double t = std::min(to, from + static_cast<double>(k) * kSineStepS);
+      out.emplace_back(t, mean + amp * std::sin(2.0 * std::numbers::pi * f * (t - from)));
+      if (t >= to) break;
+    }
+    out.emplace_back(to + kSineStepS, mean);
+    return out;
+  }
   for (const auto& pt : r.tuples(name, 2, {0, 3600}, "a list of [t_s, v_mps] points")) {
     if (pt[1] > 10.0) r.fail(r.get(name), "key '" + r.key(name) + "': speeds are allowed [0, 10] m/s");
     if (!out.empty() && pt[0] <= out.back().first) r.fail(r.get(name), "key '" + r.key(name) + "': times must increase");
@@ -197,8 +226,8 @@ Scenario read_scenario(const config::yaml::Document& doc) {
   s.trucks = r.integer("trucks", 1, 100);
   s.target_speed = r.number("target_speed", {0, 10, "m/s"});
   s.path = parse_path(r.map("path"));
-  s.speed_profile = read_profile(r, "speed_profile");
-  s.leader_speed_profile = read_profile(r, "leader_speed_profile");
+  s.speed_profile = read_profile(r, "speed_profile", s.duration_s);
+  s.leader_speed_profile = read_profile(r, "leader_speed_profile", s.duration_s);
   if (!s.speed_profile.empty() && !s.leader_speed_profile.empty()) {
     r.fail(r.get("leader_speed_profile"),
            "keys 'speed_profile' and 'leader_speed_profile' both given; both set the first truck's target speed, give one");
@@ -307,13 +336,12 @@ double target_speed_at(const Scenario& s, double t) {
   const auto& p = s.leader_speed_profile.empty() ? s.speed_profile : s.leader_speed_profile;
   if (p.empty()) return s.target_speed;
   if (t <= p.front().first) return p.front().second;
-  for (std::size_t i = 1; i < p.size(); ++i) {
-    if (t <= p[i].first) {
-      const double a = (t - p[i - 1].first) / (p[i].first - p[i - 1].first);
-      return p[i - 1].second + a * (p[i].second - p[i - 1].second);
-    }
-  }
-  return p.back().second;
+  // The first point at or after t (a sinusoid is thousands of points).
+  const auto it = std::lower_bound(p.begin(), p.end(), t, [](const auto& pt, double x) { return pt.first < x; });
+  if (it == p.end()) return p.back().second;
+  const auto& [t1, v1] = *it;
+  const auto& [t0, v0] = *(it - 1);
+  return v0 + (t - t0) / (t1 - t0) * (v1 - v0);
 }
 
 Scenario load_scenario(const std::string& file) {

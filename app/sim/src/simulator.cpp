@@ -103,6 +103,7 @@ class Run {
     if (opt.record) r_.series.assign(static_cast<std::size_t>(L_), {});
     last_cmd_.resize(static_cast<std::size_t>(L_));
     last_mode_.assign(static_cast<std::size_t>(L_), 0);
+    last_target_.assign(static_cast<std::size_t>(L_), 0.0);
   }
 
   RunResult run() {
@@ -112,6 +113,7 @@ class Run {
     for (int k = 0; k < steps; ++k) {
       const std::int64_t t_ns = k * period_ns_;
       const double v_now = opt_.speed >= 0.0 ? v_t_ : target_speed_at(sc_, seconds(t_ns));
+      window_target_ = v_now;
       for (int i = 0; i < L_; ++i) {
         if (!stalled(i, seconds(t_ns))) step_truck(i, t_ns, v_now);
       }
@@ -301,6 +303,7 @@ class Run {
     world_.command(i, {cmd.speed, cmd.steer});
     last_cmd_[u] = cmd;
     last_mode_[u] = static_cast<int>(out.mode);
+    last_target_[u] = out.target_speed;
     if (out.own_valid) link_.publish(i, out.own, world_.time(), world_.rng());
   }
 
@@ -336,14 +339,84 @@ class Run {
     }
     if (opt_.record) record(0, t, control::kNaN, control::kNaN, control::kNaN);
     if (worst_gap_err >= sp_.settle_band_m) last_unsettled_ = t;
+    if (t >= 0.5 * sc_.duration_s) window(t);
     for (int i = 0; i < L_; ++i) {
       speed_sum_ += world_.truth(i).v;
       ++speed_n_;
     }
   }
 
+  // The second half's signals, kept for the string gains (RunResult::string_gains): the
+  // leader's commanded speed and every truck's speed and gap error, one value a period.
+  // A truck's gap error is measured against the gap its own policy wants: the desired gap
+  // at the target speed it was given this period (the leader's v_t, passed down the
+  // convoy and so a little later at each truck).
+  void window(double t) {
+    const auto& g = sp_.controller.gains;
+    if (win_speed_.empty()) {
+      win_speed_.resize(static_cast<std::size_t>(L_));
+      win_gap_.resize(static_cast<std::size_t>(L_));
+    }
+    win_t_.push_back(t);
+    win_target_.push_back(window_target_);
+    for (int i = 0; i < L_; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      win_speed_[u].push_back(world_.truth(i).v);
+      if (i > 0) win_gap_[u].push_back(dist(i - 1, i) - (g.k_min_gap + g.lambda1 * last_target_[u]));
+    }
+  }
+  // The amplitude of x's component at frequency f (a lock-in: its projection on sin and
+  // cos of 2 pi f t about its mean, over whole periods of the window where it has them).
+  static double amplitude(const std::vector<double>& t, const std::vector<double>& x, double f) {
+    const std::size_t n = x.size();
+    if (n < 2) return 0.0;
+    double mean = 0.0;
+    for (double v : x) mean += v;
+    mean /= static_cast<double>(n);
+    double c = 0.0, sn = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double w = 2.0 * M_PI * f * t[k];
+      c += (x[k] - mean) * std::cos(w);
+      sn += (x[k] - mean) * std::sin(w);
+    }
+    return 2.0 * std::hypot(c, sn) / static_cast<double>(n);
+  }
+  void string_gains() {
+    RunResult& r = r_;
+    const std::size_t n = win_t_.size();
+    if (n < 4) return;
+    // The excitation: the frequency at which the leader's commanded speed has its largest
+    // component, searched over whole numbers of periods in the window (0.5 of them at the
+    // least) up to the control rate's tenth.
+    const double span = win_t_.back() - win_t_.front() + dt_;
+    double best_f = 0.0, best_a = 0.0;
+    for (double cycles = 1.0; cycles / span <= 0.1 / dt_; cycles += 0.5) {
+      const double a = amplitude(win_t_, win_target_, cycles / span);
+      if (a > best_a) {
+        best_a = a;
+        best_f = cycles / span;
+      }
+    }
+    if (best_a < kExcitationAmplitude) return;
+    r.excitation_hz = best_f;
+    r.excitation_amplitude = best_a;
+    r.leader_amplitude_ratio = amplitude(win_t_, win_speed_[0], best_f) / best_a;
+    auto ratio = [&](const std::vector<double>& a, const std::vector<double>& b) {
+      const double den = amplitude(win_t_, a, best_f);
+      return den > 0.0 ? amplitude(win_t_, b, best_f) / den : std::numeric_limits<double>::infinity();
+    };
+    for (int i = 1; i < L_; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      r.speed_gains.push_back(ratio(win_speed_[u - 1], win_speed_[u]));
+      if (i >= 2) r.string_gains.push_back(ratio(win_gap_[u - 1], win_gap_[u]));
+    }
+    if (!r.speed_gains.empty()) r.speed_gain_max = *std::max_element(r.speed_gains.begin(), r.speed_gains.end());
+    if (!r.string_gains.empty()) r.string_gain_max = *std::max_element(r.string_gains.begin(), r.string_gains.end());
+  }
+
   void finish(int steps) {
     RunResult& r = r_;
+    string_gains();
     r.sim_seconds = steps * dt_;
     r.em1_mean = em1_n_ ? em1_sum_ / static_cast<double>(em1_n_) : 0.0;
     r.em2_mean = em2_n_ ? em2_sum_ / static_cast<double>(em2_n_) : 0.0;
@@ -379,9 +452,13 @@ class Run {
   std::vector<double> solve_us_;
   std::vector<hal::ActuatorCommand> last_cmd_;
   std::vector<int> last_mode_;
+  std::vector<double> last_target_;  // each truck's v_t of its last period
   double em1_sum_ = 0, em2_sum_ = 0, speed_sum_ = 0;
   long em1_n_ = 0, em2_n_ = 0, speed_n_ = 0;
   double last_unsettled_ = 0.0;
+  std::vector<std::vector<double>> win_speed_, win_gap_;  // per truck, over the second half
+  std::vector<double> win_t_, win_target_;  // its times, the leader's commanded speed there
+  double window_target_ = 0.0;              // ...this period
   double iterations_sum_ = 0.0;
   std::uint64_t nonfinite_at_world_ = 0;
 };

@@ -3,6 +3,7 @@
 // runs) against the simulated world and radio link, in simulated time. Same scenario, options and seed give the same run, bit for bit; only
 // the measured solve times (wall clock) differ between runs.
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,24 @@ struct RunResult {
   std::vector<std::string> collision_log;
   double settle_time_s = -1.0;  // < 0: never settled
   double mean_speed = 0.0;      // [m/s], all trucks, whole run
+  // String stability over the run's second half (the start-up left behind), at the
+  // leader's excitation: the frequency excitation_hz where the leader's commanded speed
+  // has its largest component (amplitude excitation_amplitude), and each signal's
+  // amplitude at that frequency (a lock-in; noise at other frequencies does not count):
+  //   speed_gains[i-1]  = |v_(i+1)| / |v_i|                                 i = 1..L-1
+  //   string_gains[i-2] = |gap error of truck i+1| / |gap error of truck i|, i = 2..L-1
+  // (a gap error: the distance to the truck ahead minus the desired gap K + lambda1 v_t at
+  // the target speed v_t that truck was given that period), and their largest. Defined
+  // only when the leader was excited (excitation_amplitude >= kExcitationAmplitude); else
+  // empty, and these NaN.
+  std::vector<double> speed_gains, string_gains;
+  double speed_gain_max = std::numeric_limits<double>::quiet_NaN();
+  double string_gain_max = std::numeric_limits<double>::quiet_NaN();
+  double excitation_hz = std::numeric_limits<double>::quiet_NaN();
+  double excitation_amplitude = std::numeric_limits<double>::quiet_NaN();  // [m/s]
+  // |leader's speed| / excitation_amplitude: the share of the excitation the leader
+  // follows (NaN without excitation).
+  double leader_amplitude_ratio = std::numeric_limits<double>::quiet_NaN();
   double solve_us_p50 = 0.0;    // per truck and period, wall clock
   double solve_us_p99 = 0.0;
   int fallbacks = 0;            // periods a truck commanded its fallback
@@ -75,6 +94,10 @@ struct RunResult {
     std::uint64_t untrusted_events = 0; // a truck began to distrust a neighbour
   } perception;
 };
+
+// The leader's commanded speed must have a component of at least this amplitude [m/s] in
+// the window for the string gains to be defined (a constant speed gives ratios of noise).
+inline constexpr double kExcitationAmplitude = 0.05;
 
 struct SimParams {
   control::ControllerParams controller;
