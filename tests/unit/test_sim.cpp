@@ -281,3 +281,44 @@ TEST(SimulatorLidar, HonestTrucksAreNeverDistrustedAndTheRunIsUnchanged) {
   EXPECT_EQ(with.em2_mean, without.em2_mean);
   EXPECT_EQ(with.min_gap_m, without.min_gap_m);
 }
+
+// The braking of a commanded stop (the convoy-quality issue, section 2): from 8 m/s, the
+// target speed to 0 at 20 s. Every truck brakes at the deceleration limit (6 m/s^2) once
+// it hears the stop: it stands within 1.3 v0^2 / (2 a) plus one period at v0, stays
+// standing, and the gaps keep their margin. Then the target comes back: the convoy drives
+// again (stop and go).
+TEST(SimulatorFaults, ACommandedStopBrakesAtTheLimitStandsStillAndTheConvoyGoesAgain) {
+  const std::string text = R"(name: stop
+duration_s: 40
+trucks: 3
+target_speed: 8.0
+leader_speed_profile: [[0, 8.0], [20.0, 8.0], [20.02, 0.0], [30.0, 0.0], [30.02, 6.0]]
+path: {type: line, length: 600}
+path_known_to_followers: false
+start: {gap: 5.0}
+)";
+  const sim::RunResult r = run_text(text);
+  const double decel = -params().controller.vehicle.accel_min;
+  ASSERT_DOUBLE_EQ(decel, 6.0);
+  for (int truck = 1; truck <= 3; ++truck) {
+    const sim::Sample& s0 = at(r, truck, 20.0);
+    ASSERT_GT(s0.v, 7.5) << "truck " << truck << " drove at 8 m/s before the stop";
+    double stood_at = -1.0;
+    for (double t = 20.0; t < 30.0 - 1e-9; t += 0.02) {
+      const sim::Sample& s = at(r, truck, t);
+      if (stood_at < 0.0 && s.v < 0.01) stood_at = t;
+      if (stood_at >= 0.0) {
+        ASSERT_LT(s.v, 0.01) << "truck " << truck << " moved again at " << t << " s";
+      }
+    }
+    ASSERT_GE(stood_at, 0.0) << "truck " << truck << " never stood";
+    const double distance = std::hypot(at(r, truck, stood_at).px - s0.px, at(r, truck, stood_at).py - s0.py);
+    EXPECT_LT(distance, 1.3 * s0.v * s0.v / (2.0 * decel) + s0.v * 0.02) << "truck " << truck;
+    // Stood by v0 / a plus the speed loop's settling from its lag (a tau = 0.9 m/s at
+    // 6 m/s^2 to 0.01 m/s with tau 0.15 s: 0.67 s) and a truck's hearing the stop later.
+    EXPECT_LT(stood_at - 20.0, s0.v / decel + 0.6 + 0.05 * (truck - 1)) << "truck " << truck;
+  }
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_GT(r.min_gap_m, 1.5);  // 2.4 m driving at 8 m/s; braking together keeps most of it
+  for (int truck = 1; truck <= 3; ++truck) EXPECT_GT(at(r, truck, 38.0).v, 5.0) << "truck " << truck << " went again";
+}

@@ -10,7 +10,7 @@ namespace {
 template <int N>
 class Convoy final : public AnyStack {
  public:
-  Convoy(const StackParams& p, const control::Path* path) : s_(p, path) {}
+  Convoy(const StackParams& p, const control::Path* path) : s_(p, path), lead_(p.speed_lead_s) {}
   StackOutputs step(const StackInputs& in, double t) override { return s_.step(in, t); }
   int plan(std::span<control::State> out) const override {
     const auto& X = s_.plan();
@@ -26,21 +26,26 @@ class Convoy final : public AnyStack {
     s_.inject_solver_divergence(solves);
     return true;
   }
+  double speed_lead_s() const override { return lead_; }
 
  private:
   TruckStack<N> s_;
+  double lead_;
 };
 
 class Base final : public AnyStack {
  public:
-  Base(const control::BaseParams& b, const StackParams& p, const control::Path* path) : s_(b, p, path) {}
+  Base(const control::BaseParams& b, const StackParams& p, const control::Path* path)
+      : s_(b, p, path), lead_(p.speed_lead_s) {}
   StackOutputs step(const StackInputs& in, double t) override { return s_.step(in, t); }
   int plan(std::span<control::State>) const override { return 0; }
   bool replace_path(const control::Path&) override { return false; }
   bool inject_solver_divergence(int) override { return false; }
+  double speed_lead_s() const override { return lead_; }
 
  private:
   BaseStack s_;
+  double lead_;
 };
 
 }  // namespace

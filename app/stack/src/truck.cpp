@@ -118,6 +118,8 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
     case RunMode::kInit:
     case RunMode::kWaitNeighbours:
       stop_.clear();
+      command_stop_.clear();
+      last_target_ = 0.0;
       stack_fallback_ = false;
       planner_active_ = false;
       return {0.0, 0.0};  // hold still
@@ -164,9 +166,31 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
     if (!lead_stop_.active()) lead_stop_.start(in.ego.speed_measured, cmd.steer, -controller_.vehicle.accel_min);
     cmd.speed = std::min(cmd.speed, lead_stop_.next(dt).speed);
   }
+  // A commanded stop (v_t 0: the station's or the mission's for truck 1, passed down the
+  // convoy to the others) brakes at the deceleration limit, still steering along the
+  // path, and holds the truck standing: the convoy cost alone eases into a stop over
+  // metres and creeps at the end (a quadratic speed error, weighed against acceleration).
+  // Every truck brakes as soon as it hears the stop, so gaps shrink by no more than a
+  // message's delay at the speed; a lead braking harder than that is a lead whose lost
+  // messages stop its follower the same way (lead_lost above).
+  // Only a stop from a target above 0: a convoy starting up passes its first v_t down one
+  // truck at a time, and a follower not told yet must not hold still for it.
+  const bool joystick = command_fresh && in.command.kind == LeaderCommand::Kind::kJoystick;
+  const bool stop_commanded = target_speed_ <= 0.0 && !joystick && (command_stop_.active() || last_target_ > 0.0);
+  last_target_ = joystick ? 0.0 : target_speed_;
+  if (!stop_commanded) {
+    command_stop_.clear();
+  } else {
+    // The ramp runs speed_lead_s ahead of the speed now, as the stack's setpoints do: the
+    // speed loop's lag behind its setpoint is then driven, not added to the stop.
+    const double decel = -controller_.vehicle.accel_min;
+    if (!command_stop_.active()) {
+      command_stop_.start(in.ego.speed_measured - decel * stack_->speed_lead_s(), cmd.steer, decel);
+    }
+    cmd.speed = std::min(cmd.speed, command_stop_.next(dt).speed);
+  }
   // The operator's joystick overrides the local planner as it does the convoy controller.
-  if (command_fresh && in.command.kind == LeaderCommand::Kind::kJoystick &&
-      (out.mode == RunMode::kConvoy || out.mode == RunMode::kPlanner)) {
+  if (joystick && (out.mode == RunMode::kConvoy || out.mode == RunMode::kPlanner)) {
     cmd = {std::max(0.0, in.command.target_speed), in.command.steer};  // the joystick drives truck 1
   }
   return cmd;

@@ -23,6 +23,9 @@ class AnyStack {
   // solver's own failure path (control::ConvoyController::inject_divergence). False for
   // the base controller, which has no solver.
   virtual bool inject_solver_divergence(int solves) = 0;
+  // How far ahead of the speed now the setpoint must run to drive the actuators' lag [s]
+  // (StackParams::speed_lead_s).
+  [[nodiscard]] virtual double speed_lead_s() const = 0;
 };
 
 // Ours, at the horizon in p.controller.horizon (20, 40 or 80).
