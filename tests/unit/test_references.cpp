@@ -77,8 +77,9 @@ TEST(ConvoyReferences, LeadAndFollowReferencesAreDrefAlongTheCurvedPath) {
   }
 }
 
-// A follower's reference is never behind the truck, and a lead's never more than
-// pull_max ahead of the truck's own v_t reference; the speeds stay the neighbours'.
+// A follower's reference is never behind the truck, and neither a lead's nor a
+// follower's more than pull_max ahead of the truck's own v_t reference; the speeds stay
+// the neighbours'.
 TEST(ConvoyReferences, NeighbourReferencesStayWithinPullMaxOfTheTruck) {
   auto path = circle_path();
   ConvoyGains g;
@@ -125,6 +126,16 @@ TEST(ConvoyReferences, NeighbourReferencesStayWithinPullMaxOfTheTruck) {
   ASSERT_NEAR(refs->d_ref_follow, 3.0, 1e-12);
   EXPECT_NEAR(path->project(refs->traj[0].head<2>()).s, 50.0, 1e-6);  // bound at 49: held at the truck
   EXPECT_NEAR(path->project(refs->follow_ref[0].head<2>()).s, 50.0 - 2.0, 1e-6);  // 46, raised by 1 + 1
+  // A follower placed ahead of the truck (as a stale report's prediction can be, the
+  // heavy-loss case): its reference pulls no more than pull_max ahead of x_traj, as a
+  // lead's does.
+  in.lead.reset();
+  in.follow = on_circle(*path, 70.0, 5.0, vp.wheelbase_m);  // 20 m ahead of the truck
+  ASSERT_EQ(build_references(*path, in, g, model, *refs), ReferenceStatus::kOk);
+  for (int k = 0; k <= N; ++k) {
+    EXPECT_NEAR(path->project(refs->follow_ref[k].head<2>()).s, 50.0 + 5.0 * 0.05 * k + 3.0, 1e-6) << k;
+    EXPECT_NEAR(refs->follow_ref[k](kV), 5.0, 1e-12) << k;
+  }
   // Within pull_max, the paper's references are untouched.
   in.lead = on_circle(*path, 54.0, 5.0, vp.wheelbase_m);
   in.follow = on_circle(*path, 46.5, 5.0, vp.wheelbase_m);

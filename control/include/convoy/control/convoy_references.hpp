@@ -11,8 +11,11 @@
 //    rolled out braking at it down to a standstill;
 //  * d_ref = lambda1 v_t + lambda2 (v_rear - v_front) + K for each pair, not below K;
 //  * w_{i,j} from the current Euclidean distance, multiplying Q_lead and Q_follow;
-//  * not in the paper: a lead's reference at most pull_max ahead of x_traj; x_traj at
-//    most pull_max past the follow reference, which is raised with that hold.
+//  * not in the paper: a lead's or follower's reference at most pull_max ahead of x_traj
+//    (a follower's, too: at 90 % loss on a figure-eight at 8 m/s the follow reference
+//    pulled the leader up to the speed limit, 10 m/s, and into its follower at the
+//    crossing); x_traj at most pull_max past the follow reference, which is
+//    raised with that hold.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -171,7 +174,7 @@ ReferenceStatus build_references(const Path& path, const ConvoyInputs& in, const
       s_hint = pred_s[k];
       // traj_s is still the free v_t reference for the lead: its hold comes after.
       const double s_ref = sign < 0.0 ? std::min(pred_s[k] - d_ref, traj_s[k] + g.pull_max)
-                                      : pred_s[k] + d_ref;  // bounded below, after x_traj
+                                      : std::min(pred_s[k] + d_ref, traj_s[k] + g.pull_max);  // and below, after x_traj
       ref[k] = detail::path_state(path, s_ref, pred[k](kV), yaw_ref);
       yaw_ref = ref[k](kYaw);
     }
