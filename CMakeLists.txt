@@ -93,6 +93,9 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_MAINTAINER "convoy maintainers <convoy@localhost>")
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)  # CPack asks the build machine's dpkg otherwise
+endif()
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "openssl, iproute2, systemd")
 set(CPACK_STRIP_FILES ON)
 file(GLOB_RECURSE convoy_etc_files RELATIVE ${PROJECT_SOURCE_DIR}/config ${PROJECT_SOURCE_DIR}/config/scenarios/*

@@ -2,7 +2,14 @@
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+# IPOPT, the reference optimiser of the iLQR's test and benchmark: required on the host;
+# the aarch64 cross build goes without (Debian's arm64 IPOPT cannot be installed beside the
+# host's) and leaves out the one test and one benchmark that compare with it.
+if(CMAKE_CROSSCOMPILING)
+  pkg_check_modules(IPOPT IMPORTED_TARGET ipopt)
+else()
+  pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+endif()
 
 include(GoogleTest)
 
@@ -10,11 +17,16 @@ add_library(convoy_alloc_counter STATIC support/alloc_counter.cpp)
 target_include_directories(convoy_alloc_counter PUBLIC support)
 target_link_libraries(convoy_alloc_counter PUBLIC convoy_alloc_hook PRIVATE convoy_warnings)
 
-add_library(convoy_ipopt_ocp STATIC support/ipopt_ocp.cpp)
-target_include_directories(convoy_ipopt_ocp PUBLIC support)
-target_link_libraries(convoy_ipopt_ocp PUBLIC convoy::control PkgConfig::IPOPT)
-# IPOPT's headers do not pass our warning set; the file itself is compiled with the basics.
-target_compile_options(convoy_ipopt_ocp PRIVATE -Wall -Wextra)
+if(IPOPT_FOUND)
+  add_library(convoy_ipopt_ocp STATIC support/ipopt_ocp.cpp)
+  target_include_directories(convoy_ipopt_ocp PUBLIC support)
+  target_link_libraries(convoy_ipopt_ocp PUBLIC convoy::control PkgConfig::IPOPT)
+  target_compile_definitions(convoy_ipopt_ocp INTERFACE CONVOY_HAVE_IPOPT=1)
+  # IPOPT's headers do not pass our warning set; the file itself is compiled with the basics.
+  target_compile_options(convoy_ipopt_ocp PRIVATE -Wall -Wextra)
+else()
+  add_library(convoy_ipopt_ocp INTERFACE)
+endif()
 
 # convoy_test(NAME LABELS label... SOURCES file... LIBS lib...)
 function(convoy_test name)
@@ -339,7 +351,9 @@ convoy_test(test_serial_imu LABELS unit SOURCES unit/test_serial_imu.cpp
             LIBS convoy::serial_imu convoy::pty_imu convoy_alloc_counter)
 
 add_subdirectory(bench)
-add_subdirectory(fuzz)
+if(NOT CMAKE_CROSSCOMPILING)  # libFuzzer is the host's clang; the fuzz target runs on the host
+  add_subdirectory(fuzz)
+endif()
 
 
 # --- hal/lidar: VLP-16 driver

@@ -16,7 +16,9 @@
 #include "convoy/config/controller_config.hpp"
 #include "convoy/control/convoy_references.hpp"
 #include "convoy/control/ilqr.hpp"
+#if CONVOY_HAVE_IPOPT
 #include "ipopt_ocp.hpp"
+#endif
 
 using namespace convoy::control;
 
@@ -118,6 +120,7 @@ void BM_IlqrSolveCold(benchmark::State& state) {
   ilqr_solve_from<N>(state, false);
 }
 
+#if CONVOY_HAVE_IPOPT  // not in the aarch64 cross build (tests/CMakeLists.txt)
 template <int N>
 void BM_IpoptSolve(benchmark::State& state) {
   Fixture<N> f(shipped().solver);
@@ -132,6 +135,7 @@ void BM_IpoptSolve(benchmark::State& state) {
   state.counters["iters"] = r.iterations;
   if (!r.solved) state.SkipWithError(("IPOPT status " + r.status).c_str());
 }
+#endif
 
 }  // namespace
 
@@ -142,8 +146,10 @@ BENCHMARK(BM_IlqrSolveWarm<80>)->Name("BM_IlqrSolveWarm/80")->Unit(benchmark::kM
 BENCHMARK(BM_IlqrSolveCold<20>)->Name("BM_IlqrSolveCold/20")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_IlqrSolveCold<40>)->Name("BM_IlqrSolveCold/40")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_IlqrSolveCold<80>)->Name("BM_IlqrSolveCold/80")->Unit(benchmark::kMicrosecond);
+#if CONVOY_HAVE_IPOPT
 BENCHMARK(BM_IpoptSolve<20>)->Name("BM_IpoptSolve/20")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_IpoptSolve<40>)->Name("BM_IpoptSolve/40")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_IpoptSolve<80>)->Name("BM_IpoptSolve/80")->Unit(benchmark::kMicrosecond);
+#endif
 
 BENCHMARK_MAIN();

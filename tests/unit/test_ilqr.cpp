@@ -7,7 +7,9 @@
 
 #include "convoy/control/bicycle_model.hpp"
 #include "convoy/control/ilqr.hpp"
+#if CONVOY_HAVE_IPOPT
 #include "ipopt_ocp.hpp"
+#endif
 
 using namespace convoy::control;
 
@@ -126,6 +128,7 @@ TEST(Ilqr, BoxLimitsAreNeverExceeded) {
   EXPECT_GT(saturated, 100);  // the limits are active, so the test can fail
 }
 
+#if CONVOY_HAVE_IPOPT  // not in the aarch64 cross build (tests/CMakeLists.txt)
 TEST(Ilqr, ConstrainedSolutionMatchesIpopt) {
   constexpr int N = 20;
   VehicleParams vp;
@@ -153,6 +156,7 @@ TEST(Ilqr, ConstrainedSolutionMatchesIpopt) {
   }
   EXPECT_GT(active, 3);
 }
+#endif
 
 TEST(Ilqr, StatusesAndWarmStart) {
   constexpr int N = 40;
