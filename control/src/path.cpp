@@ -99,6 +99,11 @@ double Path::curvature_at(double s) const {
   return (1.0 - t) * vertex_curvature(i) + t * vertex_curvature(i + 1);
 }
 
+// project_range: stretches of the path this far apart along it are branches [m]; a later
+// branch is taken only when nearer than an earlier one by kSeamM [m].
+constexpr double kBranchM = 1.0;
+constexpr double kSeamM = 0.05;
+
 PathProjection Path::project_range(const Vec2& p, std::size_t first, std::size_t last) const {
   PathProjection best;
   double best_d2 = kInf;
@@ -113,10 +118,18 @@ PathProjection Path::project_range(const Vec2& p, std::size_t first, std::size_t
     t = std::clamp(t, t_lo, t_hi);
     const double qx = ax + t * dx, qy = ay + t * dy;
     const double d2 = (p.x() - qx) * (p.x() - qx) + (p.y() - qy) * (p.y() - qy);
-    if (d2 < best_d2) {
+    const double len = std::sqrt(len2);
+    const double s = s_[i] + t * len;
+    // Two stretches of the path more than kBranchM apart about equally near (a closed
+    // course's start and end, a figure-eight's lobes where they touch, a second lap): the
+    // earlier is taken unless the later is nearer by kSeamM. Taken by whichever rounding
+    // or odometry noise favoured, a truck at a course's start was placed at its end (its
+    // reference ran on past the end, along the tangent) or on the next lobe.
+    const bool other_branch = best.valid && s - best.s > kBranchM;
+    const double d = std::sqrt(d2);
+    if (other_branch ? (d + kSeamM) * (d + kSeamM) < best_d2 : d2 < best_d2) {
       best_d2 = d2;
-      const double len = std::sqrt(len2);
-      best.s = s_[i] + t * len;
+      best.s = s;
       best.lateral = (dx * (p.y() - ay) - dy * (p.x() - ax)) / len;
       best.point = {qx, qy};
       best.valid = true;

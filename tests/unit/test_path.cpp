@@ -92,6 +92,33 @@ TEST(Path, WindowedProjectionStaysOnItsBranchAtACrossing) {
   EXPECT_NEAR(p->project(near_origin, loop - 0.3, 3.0).s, loop, 0.2);
 }
 
+TEST(Path, WithoutAHintAPointWhereTheCourseMeetsItselfIsTakenOnItsEarliestStretch) {
+  // Two laps of a circle (closed, one tangent at the seam), started at (r, 0): the start,
+  // the second lap's start and the end all pass through there.
+  const double r = 10.0, lap = 2 * std::numbers::pi * r;
+  auto p = std::make_unique<Path>();
+  const int n = 800;
+  for (int i = 0; i <= n; ++i) {
+    const double a = 4 * std::numbers::pi * i / n;
+    ASSERT_EQ(p->append({r * std::cos(a), r * std::sin(a)}), AppendResult::kAppended);
+  }
+  ASSERT_NEAR(p->length(), 2 * lap, 0.05);
+  // At the start, and a little before it, beside it or just past it (odometry noise):
+  // the first lap's start, never the end's extension or the second lap.
+  for (const Vec2& q : {Vec2(r, 0.0), Vec2(r, -0.01), Vec2(r + 0.02, 0.0), Vec2(r - 0.01, 0.003), Vec2(r, 0.01)}) {
+    const PathProjection pr = p->project(q);
+    ASSERT_TRUE(pr.valid);
+    EXPECT_LT(std::abs(pr.s), 0.05) << q.transpose();
+  }
+  // A stretch nearer by more than the seam's tolerance is taken: past the end along its
+  // tangent, the end's extension; well inside the second lap, the second lap when hinted.
+  EXPECT_NEAR(p->project(Vec2(r, 0.5)).s, 0.5, 0.01);  // on the first lap
+  const PathProjection past_end = p->project(Vec2(r, -0.5), 2 * lap, 1.0);
+  EXPECT_NEAR(past_end.s, 2 * lap - 0.5, 0.01);  // hinted: the end's stretch
+  // Adjacent segments are one stretch: the nearest point wins there as before.
+  EXPECT_NEAR(p->project(Vec2(r * std::cos(0.3), r * std::sin(0.3))).s, 0.3 * r, 1e-3);
+}
+
 TEST(Path, RejectsBadPointsAndKeepsArcLengthWhenFull) {
   Path p;
   EXPECT_EQ(p.append({NAN, 0}), AppendResult::kRejectedNonFinite);

@@ -322,3 +322,28 @@ start: {gap: 5.0}
   EXPECT_GT(r.min_gap_m, 1.5);  // 2.4 m driving at 8 m/s; braking together keeps most of it
   for (int truck = 1; truck <= 3; ++truck) EXPECT_GT(at(r, truck, 38.0).v, 5.0) << "truck " << truck << " went again";
 }
+
+// Closed courses have no seam (the convoy-quality issue, section 5): ten trucks on a
+// figure-eight of three laps, the last placed where the course meets itself (its start,
+// and its lobes' crossing mid-course), stay on it behind their leads, both controllers.
+// Before, the last truck took the end's stretch (and drove off along the tangent) or the
+// other lobe, and stood off the course where the others ran into it.
+TEST(Simulator, TenTrucksOnAClosedCourseStartedWhereItMeetsItselfStayOnIt) {
+  for (const char* start_s : {"0", "125.66370614359172"}) {  // the start; a lap of the first lobe on
+    const std::string text = std::string(R"(name: seam
+duration_s: 20
+trucks: 10
+target_speed: 6.0
+path: {type: figure_eight, radius: 20, loops: 3}
+start: {gap: 4.0, s: )") + start_s + "}\n";
+    for (const auto c : {sim::ControllerKind::kConvoy, sim::ControllerKind::kBase}) {
+      sim::RunOptions o;
+      o.controller = c;
+      const sim::RunResult r = sim::run(sim::parse_scenario(text, "seam.yaml"), params(), o);
+      const std::string what = std::string(sim::to_string(c)) + " from s = " + start_s;
+      EXPECT_EQ(r.collisions, 0) << what;
+      EXPECT_LT(r.em1_mean, 0.1) << what;
+      EXPECT_LT(r.em2_mean, 0.5) << what;
+    }
+  }
+}

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "convoy/stack/lead_stretch.hpp"
+
 namespace convoy::stack {
 
 namespace {
@@ -98,6 +100,13 @@ StackOutputs BaseStack::step(const StackInputs& in, double /*t*/) {
   std::optional<control::State> lead;
   if (in.lead) lead = control::State(in.lead->px, in.lead->py, in.lead->yaw, in.lead->v);
   path_.update(ego.head<2>(), in.lead);
+  // As ours: a follower on a known path takes its lead's stretch where the course meets
+  // itself (lead_stretch.hpp).
+  if (const double hint = lead_stretch_hint(path_.path(), path_.breadcrumbs(), ego.head<2>(), ctl_.ego_s(), in.lead,
+                                            ctl_.params().projection_window);
+      std::isfinite(hint)) {
+    ctl_.hint_ego_s(hint);
+  }
   const bool follower = path_.breadcrumbs() || in.lead_expected;
   out.mode = (follower && !lead) ? Mode::kLeadLost : Mode::kConvoy;
   const double v_t = out.mode == Mode::kLeadLost ? 0.0 : in.target_speed;

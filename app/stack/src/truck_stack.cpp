@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "convoy/stack/lead_stretch.hpp"
+
 namespace convoy::stack {
 
 using control::Control;
@@ -260,6 +262,13 @@ StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
 
   path_.update(ego.head<2>(), in.lead);
   const control::Path& path = path_.path();
+  // A follower on a known path takes its lead's stretch where the course meets itself
+  // (lead_stretch.hpp).
+  if (const double hint = lead_stretch_hint(path, path_.breadcrumbs(), ego.head<2>(), ego_s_, in.lead,
+                                            params_.controller.gains.projection_window);
+      std::isfinite(hint)) {
+    ci.ego_s_hint = hint;
+  }
 
   const bool is_follower = path_.breadcrumbs() || in.lead_expected;
   out.mode = Mode::kConvoy;

@@ -45,6 +45,13 @@ class BaseController {
   BaseCommand step(const Path& path, const State& ego, const std::optional<State>& lead,
                    double target_speed);
   [[nodiscard]] const BaseParams& params() const { return p_; }
+  // The arc length the next step projects the truck from (NaN: its own, or afresh); a
+  // hint moves the truck to another stretch, so its predecessor is looked for afresh there.
+  [[nodiscard]] double ego_s() const { return ego_s_; }
+  void hint_ego_s(double s) {
+    ego_s_ = s;
+    lead_s_ = kNaN;
+  }
 
  private:
   BaseParams p_;
