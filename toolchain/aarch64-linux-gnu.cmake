@@ -12,7 +12,14 @@ set(CMAKE_LIBRARY_ARCHITECTURE aarch64-linux-gnu)
 
 # setup.sh's overlay (PCL's, yaml-cpp's and flann's CMake and pkg-config files, which
 # Debian's amd64 and arm64 -dev packages cannot share a system for) comes first.
-set(CONVOY_CROSS_OVERLAY "/opt/convoy-cross/aarch64" CACHE PATH "setup.sh --cross aarch64's overlay of arm64 -dev files")
+# The same place as setup.sh's: CONVOY_CROSS_OVERLAY in the environment, else its default.
+if(DEFINED ENV{CONVOY_CROSS_OVERLAY} AND NOT "$ENV{CONVOY_CROSS_OVERLAY}" STREQUAL "")
+  set(convoy_overlay_default "$ENV{CONVOY_CROSS_OVERLAY}")
+else()
+  set(convoy_overlay_default "/opt/convoy-cross/aarch64")
+endif()
+set(CONVOY_CROSS_OVERLAY "${convoy_overlay_default}" CACHE PATH "setup.sh --cross aarch64's overlay of arm64 -dev files")
+list(APPEND CMAKE_TRY_COMPILE_PLATFORM_VARIABLES CONVOY_CROSS_OVERLAY)  # try_compile reads this file again
 if(NOT EXISTS "${CONVOY_CROSS_OVERLAY}/.convoy-overlay")
   message(FATAL_ERROR "aarch64 cross build: no overlay at ${CONVOY_CROSS_OVERLAY}: run toolchain/setup.sh --cross aarch64 first")
 endif()

@@ -19,7 +19,7 @@ while [ $# -gt 0 ]; do
       shift 2
       ;;
     -h|--help)
-      sed -n '2,11p' "$0"
+      sed -n '2,10p' "$0"
       exit 0
       ;;
     *)
@@ -109,6 +109,10 @@ fi
 # arm64 builds of the libraries above, from Debian's multiarch. Host tools (idlc, node,
 # systemd-analyze, openssl) stay the host's. Header-only packages (Eigen, CLI11,
 # nlohmann-json) are architecture-independent: the host's serve.
+if [ -n "$SUDO" ] && ! command -v sudo >/dev/null; then
+  echo "toolchain/setup.sh: --cross aarch64 needs root or sudo (dpkg --add-architecture, the overlay in /opt)" >&2
+  exit 1
+fi
 if ! dpkg --print-foreign-architectures | grep -qx arm64; then
   echo "toolchain/setup.sh: adding Debian's arm64 architecture"
   $SUDO dpkg --add-architecture arm64
@@ -131,14 +135,16 @@ install_missing aarch64 \
 # requirement (only flann's HDF5 file I/O needs it; PCL's filters do not).
 overlay="${CONVOY_CROSS_OVERLAY:-/opt/convoy-cross/aarch64}"
 overlay_debs=(libpcl-dev:arm64 libyaml-cpp-dev:arm64 libflann-dev:arm64)
-overlay_want="$(for p in "${overlay_debs[@]}"; do apt-cache policy "$p" | awk -v p="$p" '/Candidate:/ {print p, $2}'; done)"
+# The overlay is remade when a -dev package's candidate or an installed runtime changes.
+overlay_want="$(for p in "${overlay_debs[@]}"; do apt-cache policy "$p" | awk -v p="$p" '/Candidate:/ {print p, $2}'; done
+  dpkg-query -W -f='${Package}:${Architecture} ${Version}\n' libpcl-common1.13:arm64 libpcl-filters1.13:arm64 libyaml-cpp0.7:arm64 libflann1.9:arm64)"
 if [ -f "$overlay/.convoy-overlay" ] && [ "$(cat "$overlay/.convoy-overlay")" = "$overlay_want" ]; then
   echo "toolchain/setup.sh: cross overlay $overlay up to date"
   exit 0
 fi
 echo "toolchain/setup.sh: making the cross overlay $overlay (${overlay_debs[*]})"
 scratch="$(mktemp -d)"
-trap 'rm -rf "$scratch"' EXIT
+trap '$SUDO rm -rf "$scratch"' EXIT
 chmod 0755 "$scratch"
 if id _apt >/dev/null 2>&1; then $SUDO chown _apt "$scratch"; fi  # apt downloads as its _apt user
 (cd "$scratch" && $SUDO apt-get download -qq "${overlay_debs[@]}")

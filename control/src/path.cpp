@@ -99,12 +99,12 @@ double Path::curvature_at(double s) const {
   return (1.0 - t) * vertex_curvature(i) + t * vertex_curvature(i + 1);
 }
 
-// project_range: stretches of the path this far apart along it are branches [m]; a later
-// branch is taken only when nearer than an earlier one by kSeamM [m].
+// project_range: stretches of the path this far apart along it are branches [m]; branches
+// within kSeamM of each other's distance are a tie [m].
 constexpr double kBranchM = 1.0;
 constexpr double kSeamM = 0.05;
 
-PathProjection Path::project_range(const Vec2& p, std::size_t first, std::size_t last) const {
+PathProjection Path::project_range(const Vec2& p, std::size_t first, std::size_t last, double prefer_s) const {
   PathProjection best;
   double best_d2 = kInf;
   for (std::size_t i = first; i <= last; ++i) {
@@ -120,14 +120,26 @@ PathProjection Path::project_range(const Vec2& p, std::size_t first, std::size_t
     const double d2 = (p.x() - qx) * (p.x() - qx) + (p.y() - qy) * (p.y() - qy);
     const double len = std::sqrt(len2);
     const double s = s_[i] + t * len;
-    // Two stretches of the path more than kBranchM apart about equally near (a closed
-    // course's start and end, a figure-eight's lobes where they touch, a second lap): the
-    // earlier is taken unless the later is nearer by kSeamM. Taken by whichever rounding
+    // Two stretches of the path more than kBranchM apart about equally near, within kSeamM
+    // (a closed course's start and end, a figure-eight's lobes where they touch, laps):
+    // with a hint the one nearest it, without one the earlier. Taken by whichever rounding
     // or odometry noise favoured, a truck at a course's start was placed at its end (its
-    // reference ran on past the end, along the tangent) or on the next lobe.
-    const bool other_branch = best.valid && s - best.s > kBranchM;
-    const double d = std::sqrt(d2);
-    if (other_branch ? (d + kSeamM) * (d + kSeamM) < best_d2 : d2 < best_d2) {
+    // reference ran on past the end, along the tangent) or on the next lobe. On one
+    // stretch the nearest point wins, as everywhere else.
+    bool take = !best.valid;
+    if (!take) {
+      if (std::abs(s - best.s) <= kBranchM) {
+        take = d2 < best_d2;
+      } else {
+        const double d = std::sqrt(d2), best_d = std::sqrt(best_d2);
+        if (d + kSeamM < best_d) {
+          take = true;
+        } else if (d <= best_d + kSeamM) {
+          take = std::isfinite(prefer_s) && std::abs(s - prefer_s) < std::abs(best.s - prefer_s);
+        }
+      }
+    }
+    if (take) {
       best_d2 = d2;
       best.s = s;
       best.lateral = (dx * (p.y() - ay) - dy * (p.x() - ax)) / len;
@@ -140,7 +152,7 @@ PathProjection Path::project_range(const Vec2& p, std::size_t first, std::size_t
 
 PathProjection Path::project(const Vec2& p) const {
   if (size_ < 2 || !p.allFinite()) return {};
-  return project_range(p, 0, size_ - 2);
+  return project_range(p, 0, size_ - 2, kNaN);
 }
 
 PathProjection Path::project(const Vec2& p, double s_hint, double window) const {
@@ -151,9 +163,9 @@ PathProjection Path::project(const Vec2& p, double s_hint, double window) const 
   if (lo > hi) {
     // The hint lies beyond an end: the nearest candidates are the end segments.
     const std::size_t i = (s_hint < s_[0]) ? 0 : size_ - 2;
-    return project_range(p, i, i);
+    return project_range(p, i, i, s_hint);
   }
-  return project_range(p, segment_index(lo), segment_index(hi));
+  return project_range(p, segment_index(lo), segment_index(hi), s_hint);
 }
 
 double Path::move_along(const Vec2& p, double ds, double s_hint, double window) const {

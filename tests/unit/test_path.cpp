@@ -117,6 +117,17 @@ TEST(Path, WithoutAHintAPointWhereTheCourseMeetsItselfIsTakenOnItsEarliestStretc
   EXPECT_NEAR(past_end.s, 2 * lap - 0.5, 0.01);  // hinted: the end's stretch
   // Adjacent segments are one stretch: the nearest point wins there as before.
   EXPECT_NEAR(p->project(Vec2(r * std::cos(0.3), r * std::sin(0.3))).s, 0.3 * r, 1e-3);
+  // A lap shorter than the window: both laps are in it, the hint's is taken.
+  const double small = 1.0, small_lap = 2 * std::numbers::pi * small;
+  auto c = std::make_unique<Path>();
+  for (int i = 0; i <= 400; ++i) {
+    const double a = 4 * std::numbers::pi * i / 400;
+    ASSERT_EQ(c->append({small * std::cos(a), small * std::sin(a)}), AppendResult::kAppended);
+  }
+  const Vec2 on(small * std::cos(1.0), small * std::sin(1.0));
+  EXPECT_NEAR(c->project(on, small_lap + 1.0, 15.0).s, small_lap + 1.0, 0.01);
+  EXPECT_NEAR(c->project(on, 1.0, 15.0).s, 1.0, 0.01);
+  EXPECT_NEAR(c->project(on).s, 1.0, 0.01);  // no hint: the earlier lap
 }
 
 TEST(Path, RejectsBadPointsAndKeepsArcLengthWhenFull) {

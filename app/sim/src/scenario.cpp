@@ -93,7 +93,7 @@ std::vector<std::pair<double, double>> read_profile(const MapView& r, const char
     m.allow_only({"mean", "amplitude", "frequency_hz", "from_s", "to_s"});
     const double mean = m.number("mean", {0, 10, "m/s"});
     const double amp = m.number("amplitude", {0, 10, "m/s"});
-    const double f = m.number("frequency_hz", {0.001, 10, "Hz"});
+    const double f = m.number("frequency_hz", {0.001, 2, "Hz"});  // kMaxExcitationHz: what the string gains look for
     const double from = m.number_or("from_s", 0.0, {0, 3600, "s"});
     const double to = std::min(duration_s, m.number_or("to_s", duration_s, {0, 3600, "s"}));
     if (mean - amp < 0.0 || mean + amp > 10.0) {

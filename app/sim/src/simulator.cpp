@@ -367,51 +367,68 @@ class Run {
   }
   // The amplitude of x's component at frequency f (a lock-in: its projection on sin and
   // cos of 2 pi f t about its mean, over whole periods of the window where it has them).
-  static double amplitude(const std::vector<double>& t, const std::vector<double>& x, double f) {
+  // Every stride-th sample (the frequency search's coarser look).
+  static double amplitude(const std::vector<double>& t, const std::vector<double>& x, double f,
+                          std::size_t stride = 1) {
     const std::size_t n = x.size();
     if (n < 2) return 0.0;
     double mean = 0.0;
-    for (double v : x) mean += v;
-    mean /= static_cast<double>(n);
+    std::size_t used = 0;
+    for (std::size_t k = 0; k < n; k += stride, ++used) mean += x[k];
+    mean /= static_cast<double>(used);
     double c = 0.0, sn = 0.0;
-    for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t k = 0; k < n; k += stride) {
       const double w = 2.0 * M_PI * f * t[k];
       c += (x[k] - mean) * std::cos(w);
       sn += (x[k] - mean) * std::sin(w);
     }
-    return 2.0 * std::hypot(c, sn) / static_cast<double>(n);
+    return 2.0 * std::hypot(c, sn) / static_cast<double>(used);
   }
   void string_gains() {
     RunResult& r = r_;
     const std::size_t n = win_t_.size();
     if (n < 4) return;
+    // No excitation (a constant target): nothing to search.
+    const auto [lo, hi] = std::minmax_element(win_target_.begin(), win_target_.end());
+    if (*hi - *lo < 2.0 * kExcitationAmplitude) return;
     // The excitation: the frequency at which the leader's commanded speed has its largest
-    // component, searched over whole numbers of periods in the window (0.5 of them at the
-    // least) up to the control rate's tenth.
+    // component, searched over whole and half numbers of periods in the window (one period
+    // at the least) up to kMaxExcitationHz, on samples at least ten a period of it.
     const double span = win_t_.back() - win_t_.front() + dt_;
+    const double f_max = std::min(kMaxExcitationHz, 0.1 / dt_);
+    const auto stride = static_cast<std::size_t>(std::max(1.0, std::floor(1.0 / (10.0 * f_max * dt_))));
     double best_f = 0.0, best_a = 0.0;
-    for (double cycles = 1.0; cycles / span <= 0.1 / dt_; cycles += 0.5) {
-      const double a = amplitude(win_t_, win_target_, cycles / span);
+    for (double cycles = 1.0; cycles / span <= f_max; cycles += 0.5) {
+      const double a = amplitude(win_t_, win_target_, cycles / span, stride);
       if (a > best_a) {
         best_a = a;
         best_f = cycles / span;
       }
     }
+    best_a = amplitude(win_t_, win_target_, best_f);  // every sample for the figures
     if (best_a < kExcitationAmplitude) return;
     r.excitation_hz = best_f;
     r.excitation_amplitude = best_a;
     r.leader_amplitude_ratio = amplitude(win_t_, win_speed_[0], best_f) / best_a;
     auto ratio = [&](const std::vector<double>& a, const std::vector<double>& b) {
       const double den = amplitude(win_t_, a, best_f);
-      return den > 0.0 ? amplitude(win_t_, b, best_f) / den : std::numeric_limits<double>::infinity();
+      return den > 0.0 ? amplitude(win_t_, b, best_f) / den : std::numeric_limits<double>::quiet_NaN();
+    };
+    // The largest finite gain (a pair whose front truck did not move at the frequency has none).
+    auto largest = [](const std::vector<double>& g) {
+      double m = std::numeric_limits<double>::quiet_NaN();
+      for (double x : g) {
+        if (std::isfinite(x) && !(x <= m)) m = x;
+      }
+      return m;
     };
     for (int i = 1; i < L_; ++i) {
       const auto u = static_cast<std::size_t>(i);
       r.speed_gains.push_back(ratio(win_speed_[u - 1], win_speed_[u]));
       if (i >= 2) r.string_gains.push_back(ratio(win_gap_[u - 1], win_gap_[u]));
     }
-    if (!r.speed_gains.empty()) r.speed_gain_max = *std::max_element(r.speed_gains.begin(), r.speed_gains.end());
-    if (!r.string_gains.empty()) r.string_gain_max = *std::max_element(r.string_gains.begin(), r.string_gains.end());
+    r.speed_gain_max = largest(r.speed_gains);
+    r.string_gain_max = largest(r.string_gains);
   }
 
   void finish(int steps) {

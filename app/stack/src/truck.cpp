@@ -175,9 +175,13 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   // messages stop its follower the same way (lead_lost above).
   // Only a stop from a target above 0: a convoy starting up passes its first v_t down one
   // truck at a time, and a follower not told yet must not hold still for it.
+  // A lost lead's v_t of 0 is not a command: lead_stop_ above stops the truck for it. After
+  // the joystick, its speed counts as the last target: the station's silence then stops
+  // a truck the joystick left moving.
   const bool joystick = command_fresh && in.command.kind == LeaderCommand::Kind::kJoystick;
-  const bool stop_commanded = target_speed_ <= 0.0 && !joystick && (command_stop_.active() || last_target_ > 0.0);
-  last_target_ = joystick ? 0.0 : target_speed_;
+  const bool stop_commanded =
+      target_speed_ <= 0.0 && !joystick && !lead_lost && (command_stop_.active() || last_target_ > 0.0);
+  last_target_ = joystick ? std::max(0.0, in.command.target_speed) : target_speed_;
   if (!stop_commanded) {
     command_stop_.clear();
   } else {

@@ -73,8 +73,10 @@ class Path {
   [[nodiscard]] double segment_heading(std::size_t i) const;
   [[nodiscard]] double vertex_heading(std::size_t i) const;
   [[nodiscard]] double vertex_curvature(std::size_t i) const;
-  [[nodiscard]] PathProjection project_range(const Vec2& p, std::size_t first,
-                                             std::size_t last) const;
+  // Between stretches more than kBranchM apart about equally near, the one nearest
+  // prefer_s, or with prefer_s NaN the earlier (path.cpp).
+  [[nodiscard]] PathProjection project_range(const Vec2& p, std::size_t first, std::size_t last,
+                                             double prefer_s) const;
 
   std::array<double, kCapacity> x_{};
   std::array<double, kCapacity> y_{};

@@ -55,8 +55,9 @@ struct RunResult {
   //   string_gains[i-2] = |gap error of truck i+1| / |gap error of truck i|, i = 2..L-1
   // (a gap error: the distance to the truck ahead minus the desired gap K + lambda1 v_t at
   // the target speed v_t that truck was given that period), and their largest. Defined
-  // only when the leader was excited (excitation_amplitude >= kExcitationAmplitude); else
-  // empty, and these NaN.
+  // only when the leader was excited (excitation_amplitude >= kExcitationAmplitude, by
+  // any varying profile, a step as much as a sinusoid); else empty, and these NaN. A pair
+  // whose front truck has no component there has a NaN gain, left out of the maxima.
   std::vector<double> speed_gains, string_gains;
   double speed_gain_max = std::numeric_limits<double>::quiet_NaN();
   double string_gain_max = std::numeric_limits<double>::quiet_NaN();
@@ -98,6 +99,9 @@ struct RunResult {
 // The leader's commanded speed must have a component of at least this amplitude [m/s] in
 // the window for the string gains to be defined (a constant speed gives ratios of noise).
 inline constexpr double kExcitationAmplitude = 0.05;
+// The highest excitation frequency looked for [Hz] (the 0.1-0.5 Hz, with room);
+// the lowest is one period in the run's second half.
+inline constexpr double kMaxExcitationHz = 2.0;
 
 struct SimParams {
   control::ControllerParams controller;

@@ -32,7 +32,9 @@ namespace convoy::stack {
   if (std::isfinite(ego_s) && std::abs(ego_s - expected) <= window) return control::kNaN;
   const control::PathProjection hinted = path.project(p, expected, window);
   const control::PathProjection nearest = path.project(p);
-  if (!hinted.valid || !nearest.valid || std::abs(hinted.lateral) > std::abs(nearest.lateral) + 0.1) {
+  // Distances to the projected points, not the lateral offsets: a window's end segment
+  // clamps its foot point, and a point far beyond it is still 0 off the segment's line.
+  if (!hinted.valid || !nearest.valid || (p - hinted.point).norm() > (p - nearest.point).norm() + 0.1) {
     return control::kNaN;
   }
   return hinted.s;

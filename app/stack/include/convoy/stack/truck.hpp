@@ -131,7 +131,7 @@ class Truck {
   ModeMachine machine_;
   ControlledStop stop_, lead_stop_, follow_stop_;
   ControlledStop command_stop_;  // v_t 0: a commanded stop, at the deceleration limit
-  double last_target_ = 0.0;     // v_t of the last driving period (0 after a joystick's)
+  double last_target_ = 0.0;     // v_t of the last driving period (the joystick's speed after one)
   bool lead_expected_, follow_expected_, leader_;
   bool stack_fallback_ = false;  // the last step fell back: an input of the mode machine
   bool planner_active_ = false;  // the last step's planner drove: an input of the mode machine
