@@ -163,7 +163,9 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   // Lead lost: where it is is unknown. Stop at the deceleration limit, still steering
   // along the path.
   if (lead_lost) {
-    if (!lead_stop_.active()) lead_stop_.start(in.ego.speed_measured, cmd.steer, -controller_.vehicle.accel_min);
+    // The ramp leads the speed loop by speed_lead_s, as a commanded stop's below.
+    const double decel = -controller_.vehicle.accel_min;
+    if (!lead_stop_.active()) lead_stop_.start(in.ego.speed_measured - decel * stack_->speed_lead_s(), cmd.steer, decel);
     cmd.speed = std::min(cmd.speed, lead_stop_.next(dt).speed);
   }
   // A commanded stop (v_t 0: the station's or the mission's for truck 1, passed down the
