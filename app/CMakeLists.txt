@@ -29,7 +29,8 @@ target_include_directories(convoy_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plot/i
 target_link_libraries(convoy_plot PRIVATE convoy_warnings)
 
 # The lock-step simulator: scenarios, the run loop and its reports.
-add_library(convoy_sim sim/src/scenario.cpp sim/src/simulator.cpp sim/src/report.cpp sim/src/faults.cpp)
+add_library(convoy_sim sim/src/scenario.cpp sim/src/simulator.cpp sim/src/string_gains.cpp sim/src/report.cpp
+            sim/src/faults.cpp)
 add_library(convoy::sim ALIAS convoy_sim)
 target_include_directories(convoy_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim/include)
 # Scenario files are read by config's YAML reader (private: sim's headers do not show it).

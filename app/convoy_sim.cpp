@@ -175,8 +175,9 @@ void run_table(const std::string& scen_dir, const RunArgs& a, const sim::SimPara
 }
 
 // One scenario at several target speeds, both controllers (base first), each beside a
-// single truck with the same controller on the same course at the same speed: speed_ratio = the convoy's mean speed
-// over that truck's (the paper's average-speed comparison, section 6).
+// single truck with the same controller on the same course at the same speed:
+// speed_ratio = the convoy's mean speed over that truck's (the paper's average-speed
+// comparison, section 6).
 void run_sweep(const std::vector<double>& speeds, const RunArgs& a, const sim::SimParams& params) {
   const sim::Scenario sc = sim::load_scenario(a.scenario_file);
   nlohmann::ordered_json all = nlohmann::ordered_json::array();
@@ -187,14 +188,12 @@ void run_sweep(const std::vector<double>& speeds, const RunArgs& a, const sim::S
     for (int c = 0; c < 2; ++c) {
       sim::RunOptions o;
       o.controller = c == 0 ? sim::ControllerKind::kBase : sim::ControllerKind::kConvoy;
-      sim::RunOptions single = o;  // the same controller, alone on the course
-      single.trucks = 1;
-      single.seed = a.seed;
-      single.speed = v;
-      const sim::RunResult alone = sim::run(sc, params, single);
-      o.trucks = a.trucks;
       o.seed = a.seed;
       o.speed = v;
+      sim::RunOptions single = o;  // the same controller, alone on the course
+      single.trucks = 1;
+      const sim::RunResult alone = sim::run(sc, params, single);
+      o.trucks = a.trucks;
       o.record = !a.out_dir.empty();
       const sim::RunResult r = sim::run(sc, params, o);
       const double ratio = alone.mean_speed > 0.0 ? r.mean_speed / alone.mean_speed : std::nan("");

@@ -6,19 +6,16 @@
 
 #include <gtest/gtest.h>
 
-#include "convoy/config/controller_config.hpp"
 #include "convoy/sim/simulator.hpp"
+#include "sim_params.hpp"
 
 using namespace convoy;
 
 namespace {
 
 sim::SimParams params(bool planner) {
-  sim::SimParams p;
-  p.controller = config::load_controller_config(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
+  sim::SimParams p = convoy::testing::shipped_sim_params();
   p.controller.planner.enabled = planner;
-  p.base.min_gap = p.controller.gains.k_min_gap;
-  p.base.headway = p.controller.gains.lambda1;
   return p;
 }
 

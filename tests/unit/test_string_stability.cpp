@@ -7,21 +7,15 @@
 
 #include <gtest/gtest.h>
 
-#include "convoy/config/controller_config.hpp"
 #include "convoy/sim/report.hpp"
 #include "convoy/sim/simulator.hpp"
+#include "sim_params.hpp"
 
 using namespace convoy;
 
 namespace {
 
-sim::SimParams params() {
-  sim::SimParams p;
-  p.controller = config::load_controller_config(std::string(CONVOY_CONFIG_DIR) + "/controller.yaml");
-  p.base.min_gap = p.controller.gains.k_min_gap;
-  p.base.headway = p.controller.gains.lambda1;
-  return p;
-}
+sim::SimParams params() { return convoy::testing::shipped_sim_params(); }
 
 sim::Scenario string_scenario() {
   return sim::load_scenario(std::string(CONVOY_CONFIG_DIR) + "/scenarios/string_stability.yaml");

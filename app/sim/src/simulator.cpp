@@ -13,6 +13,7 @@
 #include "convoy/world/lidar_sim.hpp"
 #include "convoy/world/radio_link.hpp"
 #include "convoy/world/world.hpp"
+#include "string_gains.hpp"
 
 namespace convoy::sim {
 
@@ -91,7 +92,7 @@ class Run {
       : sc_(sc), sp_(sp), opt_(opt), L_(opt.trucks > 0 ? opt.trucks : sc.trucks),
         v_t_(opt.speed >= 0.0 ? opt.speed : sc.target_speed), dt_(sp.controller.dt),
         period_ns_(std::llround(dt_ * 1e9)), mission_(std::make_unique<control::Path>()),
-        world_(make_world()), link_(sc.link, L_) {
+        world_(make_world()), link_(sc.link, L_), strings_(L_, dt_) {
     make_trucks();
     if (sc.lidar) make_lidars();
     r_.scenario = sc.name;
@@ -346,94 +347,22 @@ class Run {
     }
   }
 
-  // The second half's signals, kept for the string gains (RunResult::string_gains): the
-  // leader's commanded speed and every truck's speed and gap error, one value a period.
-  // A truck's gap error is measured against the gap its own policy wants: the desired gap
-  // at the target speed it was given this period (the leader's v_t, passed down the
-  // convoy and so a little later at each truck).
+  // The second half, for the string gains. A truck's gap error is measured against the
+  // gap its own policy wants: the desired gap at the target speed it was given this
+  // period (the leader's v_t, passed down the convoy and so a little later at each truck).
   void window(double t) {
     const auto& g = sp_.controller.gains;
-    if (win_speed_.empty()) {
-      win_speed_.resize(static_cast<std::size_t>(L_));
-      win_gap_.resize(static_cast<std::size_t>(L_));
-    }
-    win_t_.push_back(t);
-    win_target_.push_back(window_target_);
+    strings_.period(t, window_target_);
     for (int i = 0; i < L_; ++i) {
-      const auto u = static_cast<std::size_t>(i);
-      win_speed_[u].push_back(world_.truth(i).v);
-      if (i > 0) win_gap_[u].push_back(dist(i - 1, i) - (g.k_min_gap + g.lambda1 * last_target_[u]));
+      const double gap_error =
+          i > 0 ? dist(i - 1, i) - (g.k_min_gap + g.lambda1 * last_target_[static_cast<std::size_t>(i)]) : 0.0;
+      strings_.truck(i, world_.truth(i).v, gap_error);
     }
-  }
-  // The amplitude of x's component at frequency f (a lock-in: its projection on sin and
-  // cos of 2 pi f t about its mean, over whole periods of the window where it has them).
-  // Every stride-th sample (the frequency search's coarser look).
-  static double amplitude(const std::vector<double>& t, const std::vector<double>& x, double f,
-                          std::size_t stride = 1) {
-    const std::size_t n = x.size();
-    if (n < 2) return 0.0;
-    double mean = 0.0;
-    std::size_t used = 0;
-    for (std::size_t k = 0; k < n; k += stride, ++used) mean += x[k];
-    mean /= static_cast<double>(used);
-    double c = 0.0, sn = 0.0;
-    for (std::size_t k = 0; k < n; k += stride) {
-      const double w = 2.0 * M_PI * f * t[k];
-      c += (x[k] - mean) * std::cos(w);
-      sn += (x[k] - mean) * std::sin(w);
-    }
-    return 2.0 * std::hypot(c, sn) / static_cast<double>(used);
-  }
-  void string_gains() {
-    RunResult& r = r_;
-    const std::size_t n = win_t_.size();
-    if (n < 4) return;
-    // No excitation (a constant target): nothing to search.
-    const auto [lo, hi] = std::minmax_element(win_target_.begin(), win_target_.end());
-    if (*hi - *lo < 2.0 * kExcitationAmplitude) return;
-    // The excitation: the frequency at which the leader's commanded speed has its largest
-    // component, searched over whole and half numbers of periods in the window (one period
-    // at the least) up to kMaxExcitationHz, on samples at least ten a period of it.
-    const double span = win_t_.back() - win_t_.front() + dt_;
-    const double f_max = std::min(kMaxExcitationHz, 0.1 / dt_);
-    const auto stride = static_cast<std::size_t>(std::max(1.0, std::floor(1.0 / (10.0 * f_max * dt_))));
-    double best_f = 0.0, best_a = 0.0;
-    for (double cycles = 1.0; cycles / span <= f_max; cycles += 0.5) {
-      const double a = amplitude(win_t_, win_target_, cycles / span, stride);
-      if (a > best_a) {
-        best_a = a;
-        best_f = cycles / span;
-      }
-    }
-    best_a = amplitude(win_t_, win_target_, best_f);  // every sample for the figures
-    if (best_a < kExcitationAmplitude) return;
-    r.excitation_hz = best_f;
-    r.excitation_amplitude = best_a;
-    r.leader_amplitude_ratio = amplitude(win_t_, win_speed_[0], best_f) / best_a;
-    auto ratio = [&](const std::vector<double>& a, const std::vector<double>& b) {
-      const double den = amplitude(win_t_, a, best_f);
-      return den > 0.0 ? amplitude(win_t_, b, best_f) / den : std::numeric_limits<double>::quiet_NaN();
-    };
-    // The largest finite gain (a pair whose front truck did not move at the frequency has none).
-    auto largest = [](const std::vector<double>& g) {
-      double m = std::numeric_limits<double>::quiet_NaN();
-      for (double x : g) {
-        if (std::isfinite(x) && !(x <= m)) m = x;
-      }
-      return m;
-    };
-    for (int i = 1; i < L_; ++i) {
-      const auto u = static_cast<std::size_t>(i);
-      r.speed_gains.push_back(ratio(win_speed_[u - 1], win_speed_[u]));
-      if (i >= 2) r.string_gains.push_back(ratio(win_gap_[u - 1], win_gap_[u]));
-    }
-    r.speed_gain_max = largest(r.speed_gains);
-    r.string_gain_max = largest(r.string_gains);
   }
 
   void finish(int steps) {
     RunResult& r = r_;
-    string_gains();
+    strings_.finish(r);
     r.sim_seconds = steps * dt_;
     r.em1_mean = em1_n_ ? em1_sum_ / static_cast<double>(em1_n_) : 0.0;
     r.em2_mean = em2_n_ ? em2_sum_ / static_cast<double>(em2_n_) : 0.0;
@@ -473,9 +402,8 @@ class Run {
   double em1_sum_ = 0, em2_sum_ = 0, speed_sum_ = 0;
   long em1_n_ = 0, em2_n_ = 0, speed_n_ = 0;
   double last_unsettled_ = 0.0;
-  std::vector<std::vector<double>> win_speed_, win_gap_;  // per truck, over the second half
-  std::vector<double> win_t_, win_target_;  // its times, the leader's commanded speed there
-  double window_target_ = 0.0;              // ...this period
+  StringWindow strings_;        // the second half, for RunResult::string_gains
+  double window_target_ = 0.0;  // the leader's commanded target speed this period
   double iterations_sum_ = 0.0;
   std::uint64_t nonfinite_at_world_ = 0;
 };

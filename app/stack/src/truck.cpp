@@ -162,12 +162,15 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   }
   // Lead lost: where it is is unknown. Stop at the deceleration limit, still steering
   // along the path.
-  if (lead_lost) {
-    // The ramp leads the speed loop by speed_lead_s, as a commanded stop's below.
+  // Both stops at the limit below: the ramp leads the speed loop by speed_lead_s, as the
+  // stack's setpoints do, so the loop's lag behind its setpoint is driven, not added to
+  // the stop.
+  auto brake_at_limit = [&](ControlledStop& stop) {
     const double decel = -controller_.vehicle.accel_min;
-    if (!lead_stop_.active()) lead_stop_.start(in.ego.speed_measured - decel * stack_->speed_lead_s(), cmd.steer, decel);
-    cmd.speed = std::min(cmd.speed, lead_stop_.next(dt).speed);
-  }
+    if (!stop.active()) stop.start(in.ego.speed_measured - decel * stack_->speed_lead_s(), cmd.steer, decel);
+    cmd.speed = std::min(cmd.speed, stop.next(dt).speed);
+  };
+  if (lead_lost) brake_at_limit(lead_stop_);
   // A commanded stop (v_t 0: the station's or the mission's for truck 1, passed down the
   // convoy to the others) brakes at the deceleration limit, still steering along the
   // path, and holds the truck standing: the convoy cost alone eases into a stop over
@@ -184,16 +187,10 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   const bool stop_commanded =
       target_speed_ <= 0.0 && !joystick && !lead_lost && (command_stop_.active() || last_target_ > 0.0);
   last_target_ = joystick ? std::max(0.0, in.command.target_speed) : target_speed_;
-  if (!stop_commanded) {
-    command_stop_.clear();
+  if (stop_commanded) {
+    brake_at_limit(command_stop_);
   } else {
-    // The ramp runs speed_lead_s ahead of the speed now, as the stack's setpoints do: the
-    // speed loop's lag behind its setpoint is then driven, not added to the stop.
-    const double decel = -controller_.vehicle.accel_min;
-    if (!command_stop_.active()) {
-      command_stop_.start(in.ego.speed_measured - decel * stack_->speed_lead_s(), cmd.steer, decel);
-    }
-    cmd.speed = std::min(cmd.speed, command_stop_.next(dt).speed);
+    command_stop_.clear();
   }
   // The operator's joystick overrides the local planner as it does the convoy controller.
   if (joystick && (out.mode == RunMode::kConvoy || out.mode == RunMode::kPlanner)) {
