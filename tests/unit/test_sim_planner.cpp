@@ -84,3 +84,20 @@ TEST(SimPlanner, NoFreePathTheConvoyStopsBeforeTheDoorwayAndWaits) {
   const sim::RunResult off = run("corridor_stop_and_wait.yaml", 20.0, false);
   EXPECT_GT(off.collisions, 0);
 }
+
+// Nothing on the road: the infinity loop with every truck's LiDAR, perception and planner
+// in the loop. Truck 3 sees truck 1 (only its neighbours are masked) where its own convoy
+// trajectory would be a horizon on; that is not an obstacle in its way. Before the check
+// stopped at the lead, truck 3 entered PLANNER 31 times a minute, e_m1 0.070 m against
+// 0.013 without the LiDAR.
+TEST(SimPlanner, AnEmptyLoopWithTheLidarOnIsDrivenByTheConvoyController) {
+  sim::Scenario s = sim::load_scenario(std::string(CONVOY_CONFIG_DIR) + "/scenarios/infinity.yaml");
+  s.lidar = true;
+  s.duration_s = 30.0;
+  const sim::RunResult r = sim::run(s, params(true), sim::RunOptions{});
+  EXPECT_EQ(r.collisions, 0) << log(r);
+  EXPECT_GT(r.perception.scans, 0u);
+  EXPECT_LE(r.planner_switches, 3);
+  EXPECT_LT(r.planner_s, 1.0);
+  EXPECT_LT(r.em1_mean, 0.03);
+}

@@ -65,7 +65,9 @@ struct Fixture {
   State x = State(kEgoX, 0.0, 0.0, kSpeed);
   double t = 10.0;
 
-  explicit Fixture(bool planner_enabled = true) {
+  // dt > 0: that period instead of the default's (the horizon is N periods long).
+  explicit Fixture(bool planner_enabled = true, double dt = 0.0) {
+    if (dt > 0.0) params.controller.dt = dt;
     control::PathSpec spec;
     spec.kind = control::PathSpec::Kind::kLine;
     spec.length = 300.0;
@@ -278,6 +280,49 @@ TEST(StackPlanner, ReturnsInsideTheLeadsFootprintDoNotStartThePlanner) {
   swept.fill(lead_x - 0.9, lead_x - 0.7, -0.1, 0.1);
   Fixture f4;
   EXPECT_FALSE(f4.step(lead_inputs(f4, swept.view), false).planner.active);
+}
+
+// Truck i-2, not masked, stands in the grid a gap ahead of the lead: where the follower's
+// convoy trajectory will be later, not in its way now. Checked up to the lead only; the
+// same box between the truck and its lead starts the planner.
+TEST(StackPlanner, ATruckBeyondTheLeadDoesNotStartThePlanner) {
+  const double lead_x = kEgoX + 6.0;  // farther than d_ref: the truck closes up
+  auto lead_inputs = [&](const Fixture& fx, const control::OccupancyView& view) {
+    stack::StackInputs in = fx.inputs(view);
+    in.lead_expected = true;
+    stack::NeighbourState n;
+    n.t_sample = fx.t;
+    n.px = lead_x;
+    n.v = kSpeed;
+    n.target_speed = kSpeed;
+    in.lead = n;
+    return in;
+  };
+  Grid beyond;  // truck i-2's body, 2.5 m ahead of the lead
+  beyond.fill(lead_x + 2.5, lead_x + 3.1, -0.15, 0.15);
+  Fixture f(true, 0.05);  // a 2 s horizon: this fixture's trajectory reaches past its lead
+  for (int k = 0; k < 20; ++k) {
+    const stack::StackOutputs out = f.step(lead_inputs(f, beyond.view), /*drive=*/false);
+    ASSERT_TRUE(out.planner.checked) << "step " << k;
+    ASSERT_FALSE(out.planner.convoy_blocked) << "step " << k;
+  }
+  // Not vacuous: the convoy trajectory runs through it...
+  const auto& lp = f.lp();
+  const auto& X = f.truck->controller().solver().states();
+  ASSERT_TRUE(control::trajectory_blocked(beyond.view, std::span<const State>(X.data(), X.size()), lp.length_m,
+                                          lp.width_m, lp.wheelbase_m, lp.margin_m));
+  // ...and the part short of the lead is what is checked.
+  const std::size_t n = stack::states_short_of_lead(std::span<const State>(X.data(), X.size()),
+                                                    State(lead_x, 0.0, 0.0, kSpeed));
+  EXPECT_GT(n, 0u);
+  EXPECT_LT(n, X.size());
+  for (std::size_t k = 0; k < n; ++k) EXPECT_LT(X[k](kPx), lead_x) << k;
+  EXPECT_EQ(stack::states_short_of_lead(std::span<const State>(X.data(), X.size()), std::nullopt), X.size());
+  // Between the truck and its lead: in the way.
+  Grid between;
+  between.fill(kEgoX + 1.5, kEgoX + 1.7, -0.1, 0.1);
+  Fixture f2(true, 0.05);
+  EXPECT_TRUE(f2.step(lead_inputs(f2, between.view), false).planner.convoy_blocked);
 }
 
 // --- real time ------------------------------------------------------------------------

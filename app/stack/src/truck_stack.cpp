@@ -67,6 +67,16 @@ control::OccupancyView grid_without_lead(const control::OccupancyView& grid, con
   return g;
 }
 
+std::size_t states_short_of_lead(std::span<const State> states, const std::optional<State>& lead) {
+  if (!lead || !control::all_finite(*lead)) return states.size();
+  const State& l = *lead;
+  const Vec2 heading(std::cos(l(control::kYaw)), std::sin(l(control::kYaw)));
+  const Vec2 at = l.head<2>();
+  std::size_t n = 0;
+  while (n < states.size() && (states[n].head<2>() - at).dot(heading) < 0.0) ++n;
+  return n;
+}
+
 template <int N>
 TruckStack<N>::TruckStack(const StackParams& p, const control::Path* path)
     : params_(p),
@@ -139,10 +149,10 @@ bool TruckStack<N>::plan_around(const StackInputs& in, const control::ConvoyInpu
   const State ego(in.ego.px, in.ego.py, in.ego.yaw, in.ego.v);
   const auto& X = controller_.solver().states();
   po.checked = true;
-  const control::OccupancyView grid =
-      grid_without_lead(in.grid, ci.lead ? std::optional<State>(ci.lead->x) : std::nullopt, lp, veh.speed_max);
-  po.convoy_blocked = control::trajectory_blocked(grid, std::span<const State>(X.data(), X.size()), lp.length_m,
-                                               lp.width_m, lp.wheelbase_m, lp.margin_m);
+  const std::optional<State> lead_now = ci.lead ? std::optional<State>(ci.lead->x) : std::nullopt;
+  const control::OccupancyView grid = grid_without_lead(in.grid, lead_now, lp, veh.speed_max);
+  const std::span<const State> ahead(X.data(), states_short_of_lead(std::span<const State>(X.data(), X.size()), lead_now));
+  po.convoy_blocked = control::trajectory_blocked(grid, ahead, lp.length_m, lp.width_m, lp.wheelbase_m, lp.margin_m);
   po.active = switch_.update(po.convoy_blocked);
   if (!po.active) {
     if (was_on) leave_planner();

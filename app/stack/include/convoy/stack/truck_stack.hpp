@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 
 #include "convoy/control/convoy_controller.hpp"
 #include "convoy/control/local_planner.hpp"
@@ -111,6 +112,16 @@ struct StackOutputs {
 [[nodiscard]] control::OccupancyView grid_without_lead(const control::OccupancyView& grid,
                                                        const std::optional<control::State>& lead,
                                                        const control::LocalPlannerParams& lp, double speed_max);
+
+// How many of a follower's trajectory states (from now on) Algorithm 1 checks against
+// the grid: those up to the first whose rear axle is level with or beyond the lead's (its
+// predicted state now, along its heading). The grid is a picture of now, and the convoy
+// trajectory ends a horizon (0.8 s) ahead: truck i-2, not masked (only the neighbours
+// are), its returns smeared back over a scan, stood in the grid where the follower would
+// be a horizon on, and Algorithm 1 took over on an empty road. Whatever lies beyond the
+// lead, the lead reaches first and sees nearer. No lead: all of them.
+[[nodiscard]] std::size_t states_short_of_lead(std::span<const control::State> states,
+                                               const std::optional<control::State>& lead);
 
 template <int N>
 class TruckStack {
