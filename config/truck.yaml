@@ -17,6 +17,10 @@ runtime:
   init_timeout_s: 5.0      # [s] no odometry this long after start is a FAULT, allowed [0.1, 120]
   fallbacks_to_stop: 25    # [periods] fallback periods in a row that latch SAFE_STOP, allowed [1, 1000]
   stop_decel: 3.0          # [m/s^2] deceleration of a controlled stop, allowed [0.5, 10]
+  # Degrade, don't stop: a neighbour silent beyond neighbour_timeout_s (not one the LiDAR contradicts, which stops the truck) leaves it driving on at a reduced speed, behind what its LiDAR sees ahead or its lead's worst case, then stopping; it rejoins when the neighbour is back.
+  degrade_s: 10.0          # [s] how long the truck drives on with a neighbour lost before it stops; 0 stops it at once, allowed [0, 600]
+  degrade_speed_factor: 0.5  # [-] the fraction of v_t it drives on at, passed down to its followers, allowed [0.1, 1]
+  degrade_time_gap_s: 1.0  # [s] with its lead lost, the time gap it keeps beyond K (gains.k_min_gap) to the truck ahead, allowed [0.3, 5]
   shutdown_stop_s: 0.2     # [s] on SIGINT/SIGTERM the stop command is repeated this long, allowed [0, 5]
   dds_receive_priority: 55 # [-] SCHED_FIFO priority of the DDS receive thread, below control's 80; 0 leaves it SCHED_OTHER, as does a process without CAP_SYS_NICE (with a warning), allowed [0, 79]
   # Neighbour clocks: each truck estimates its neighbours' clocks against its own by two-way time stamps over DDS (as NTP does), and ages their samples from that, never from two wall clocks.

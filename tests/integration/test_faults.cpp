@@ -38,7 +38,7 @@ std::string temp_folder(const char* name) {
 const std::vector<std::string> kRows = {"burst_loss_30",   "burst_loss_50",          "loss_90_straight_8mps",
                                         "latency_200ms",   "outage_hard_stop",       "outage_brake_at_limit",
                                         "stall_follower",  "odometry_jump",          "solver_divergence",
-                                        "lidar_false_position"};
+                                        "lidar_false_position", "outage_2s_degrade",  "outage_10s_degrade"};
 
 }  // namespace
 
@@ -53,7 +53,7 @@ TEST(FaultCampaign, EveryRowPasses) {
     SCOPED_TRACE(kRows[i]);
     EXPECT_EQ(r.at("name"), kRows[i]);
     for (const char* key : {"file", "injects", "criterion", "figure", "failures", "min_gap_m", "collisions",
-                            "nonfinite_commands", "loss", "max_offset_m", "stops", "run"}) {
+                            "nonfinite_commands", "loss", "max_offset_m", "stops", "drives", "run"}) {
       EXPECT_TRUE(r.contains(key)) << key;
     }
     EXPECT_TRUE(r.at("pass").get<bool>()) << r.at("failures").dump();
@@ -61,6 +61,7 @@ TEST(FaultCampaign, EveryRowPasses) {
     EXPECT_EQ(r.at("collisions"), 0);
     EXPECT_EQ(r.at("nonfinite_commands"), 0);
     for (const json& s : r.at("stops")) EXPECT_TRUE(s.at("pass").get<bool>()) << s.dump();
+    for (const json& d : r.at("drives")) EXPECT_TRUE(d.at("pass").get<bool>()) << d.dump();
   }
   // Every row passed: exit code 0.
   EXPECT_EQ(o.exit_code, 0);
@@ -68,10 +69,14 @@ TEST(FaultCampaign, EveryRowPasses) {
   EXPECT_NEAR(rows[0].at("loss").get<double>(), 0.30, 0.02);
   EXPECT_NEAR(rows[1].at("loss").get<double>(), 0.50, 0.02);
   EXPECT_NEAR(rows[2].at("loss").get<double>(), 0.90, 0.01);
-  // The stops were checked: three trucks in each outage row, three in the stall row.
+  // The stops were checked: three trucks in each outage row, two in the stall row, where
+  // truck 1 drives on (degrade, don't stop), as all three do in the degrade rows.
   EXPECT_EQ(rows[4].at("stops").size(), 3u);
   EXPECT_EQ(rows[5].at("stops").size(), 3u);
-  EXPECT_EQ(rows[6].at("stops").size(), 3u);
+  EXPECT_EQ(rows[6].at("stops").size(), 2u);
+  EXPECT_EQ(rows[6].at("drives").size(), 1u);
+  EXPECT_EQ(rows[10].at("drives").size(), 3u);
+  EXPECT_EQ(rows[11].at("drives").size(), 3u);
 }
 
 TEST(FaultCampaign, TheTablePrintsOneRowPerScenario) {

@@ -123,6 +123,15 @@ std::pair<double, int> top_speed(const std::vector<convoy::fieldlog::Period>& pe
   return {hi, rows};
 }
 
+// The lowest speed likewise.
+double low_speed(const std::vector<convoy::fieldlog::Period>& periods, double t0, double t1) {
+  double lo = 1e9;
+  for (const auto& p : periods) {
+    if (p.t >= t0 && p.t <= t1) lo = std::min(lo, p.odom_v);
+  }
+  return lo;
+}
+
 const nlohmann::json* first_change(const nlohmann::json& r, int truck, const std::string& to, double after) {
   for (const auto& m : r["mode_changes"]) {
     if (m["truck"] == truck && m["to"] == to && m["t"].get<double>() >= after) return &m;
@@ -189,8 +198,14 @@ TEST(Launch, ThreeTrucksOnTheInfinityLoopFor30sWithoutCollision) {
   expect_clean(r);
 }
 
-TEST(Launch, MiddleTruckDiesItsNeighboursDetectAndStop) {
-  const auto r = launch("--trucks 3 --duration 16 --kill 2@10");
+// Truck 2 of 3 killed at full speed: its neighbours detect the silence within three
+// deadlines. Degrade, don't stop: its follower stands behind what its LiDAR sees of it,
+// the leader drives on at a reduced speed.
+TEST(Launch, MiddleTruckDiesItsFollowerStopsBehindItAndTheLeaderDrivesOn) {
+  std::vector<convoy::fieldlog::Period> leader;
+  const auto r = launch("--trucks 3 --duration 16 --kill 2@10", [&](const std::string& dir) {
+    leader = convoy::fieldlog::read_log(dir + "/truck1.mcap").periods;
+  });
   ASSERT_TRUE(r.is_object());
   const double three_deadlines = 3.0 * r["deadline_ms"].get<double>();
   int detected = 0;
@@ -207,10 +222,21 @@ TEST(Launch, MiddleTruckDiesItsNeighboursDetectAndStop) {
   ASSERT_NE(follower_lost, nullptr);
   EXPECT_EQ((*follower_lost)["reason"], "follower_lost");
   EXPECT_EQ(r["collisions"].get<int>(), 0) << r["collision_log"].dump();
+  // Truck 3's LiDAR sees the dead truck (its lead, no longer masked) and it stands behind
+  // it; truck 1 degrades and drives on at half its v_t of 6, for runtime.degrade_s (10 s).
   for (const auto& t : r["per_truck"]) {
-    if (t["truck"] == 2) continue;
-    EXPECT_LT(t["final_speed"].get<double>(), 0.3) << t.dump();  // both stopped within 6 s
+    if (t["truck"] == 3) {
+      EXPECT_LT(t["final_speed"].get<double>(), 0.3) << t.dump();
+    }
   }
+  const auto& p1 = r["per_truck"][0];
+  ASSERT_EQ(p1["truck"], 1);
+  ASSERT_TRUE(p1["log_t0_s"].is_number()) << p1.dump();
+  const double t0 = p1["log_t0_s"].get<double>();
+  const auto [top, rows] = top_speed(leader, 12.5 - t0, 15.5 - t0);
+  EXPECT_GT(rows, 100);
+  EXPECT_LT(top, 3.5);
+  EXPECT_GT(low_speed(leader, 12.5 - t0, 15.5 - t0), 2.5);
   expect_clean(r);
 }
 
@@ -428,14 +454,20 @@ TEST(Launch, NetnsCutDegradesThenRejoins) {
     const int i = pt["truck"].get<int>();
     ASSERT_TRUE(pt["log_t0_s"].is_number()) << pt.dump();
     const double t0 = pt["log_t0_s"].get<double>();
-    // Cut off, truck 3 has lost its lead and stops; truck 2 has lost its follower and
-    // stops to wait, and truck 1 waits for truck 2 (the paper's tunnel case). Before the
-    // stop on a lost follower, trucks 1 and 2 drove on at about 4 m/s.
+    // Cut off, truck 3 has lost its lead: its LiDAR still sees truck 2 where the mock's
+    // scene last had it (the cut holds back the simulated truth too), and it stands behind
+    // that. Truck 2 has lost its follower and degrades: it drives on at half its v_t of 6,
+    // and truck 1, hearing it DEGRADED, no faster than it.
     const auto [cut_top, cut_rows] = top_speed(logs[i - 1], 13.5 - t0, 14.8 - t0);
     EXPECT_GT(cut_rows, 50 * rows_per_20ms) << "truck " << i;  // of 65
-    EXPECT_LT(cut_top, 0.5) << "truck " << i << " did not wait";
-    // Truck 3 is heard again far behind: trucks 1 and 2 wait for it on their path, then
-    // drive on at v_t 6. Before convoy.pull_max, truck 2 turned back toward it and all
+    if (i == 3) {
+      EXPECT_LT(cut_top, 0.5) << "truck 3 did not stand";
+    } else {
+      EXPECT_LT(cut_top, 3.5) << "truck " << i << " did not slow for its degraded follower";
+      EXPECT_GT(low_speed(logs[i - 1], 13.5 - t0, 14.8 - t0), 2.5) << "truck " << i << " did not drive on";
+    }
+    // Truck 3 is heard again far behind: trucks 1 and 2 drive on at v_t 6 and it catches
+    // up. Before convoy.pull_max, truck 2 turned back toward it and all
     // three ran at speed_max (10 m/s). Truck 3 itself catches up faster than v_t.
     if (i <= 2) {
       const auto [after_top, after_rows] = top_speed(logs[i - 1], 15.0 - t0, 21.5 - t0);

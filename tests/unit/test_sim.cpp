@@ -198,10 +198,11 @@ TEST(SimulatorFaults, AStalledTruckStopsCommandingItsVehicleBrakesOnTheTimeoutAn
   EXPECT_GT(at(r, 2, 10.0 + timeout + 0.4).v, 1.0);  // braking, not a wall
   // Its recorded command is frozen: it did not step.
   EXPECT_DOUBLE_EQ(at(r, 2, 10.5).cmd_speed, at(r, 2, 13.5).cmd_speed);
-  // Its neighbours lost it and stopped too.
+  // Its neighbours lost it. Truck 3, on breadcrumbs and without a LiDAR, closes up to its
+  // lead's worst case and stands; truck 1 degrades and drives on at half its v_t of 5.
   EXPECT_EQ(at(r, 1, 11.0).mode, static_cast<int>(stack::RunMode::kDegraded));
   EXPECT_EQ(at(r, 3, 11.0).mode, static_cast<int>(stack::RunMode::kDegraded));
-  EXPECT_LT(at(r, 1, 13.9).v, sim::kStoppedSpeed);
+  EXPECT_NEAR(at(r, 1, 13.9).v, 2.5, 0.3);
   EXPECT_LT(at(r, 3, 13.9).v, sim::kStoppedSpeed);
   EXPECT_EQ(r.collisions, 0);
   // After the stall it steps again and the convoy drives on.
@@ -339,5 +340,92 @@ start: {gap: 4.0, s: )") + start_s + "}\n";
       EXPECT_LT(r.em1_mean, 0.1) << what;
       EXPECT_LT(r.em2_mean, 0.5) << what;
     }
+  }
+}
+
+// --- Degrade, don't stop (stack::Truck, runtime.degrade_*) ------------------------------
+
+namespace {
+
+// Three trucks on the infinity loop at 6 m/s, the path known to all, every link silent
+// from 10 s for `outage` s; with or without every truck's LiDAR and perception.
+std::string degrade_scenario(double outage, bool lidar, double duration = 24.0) {
+  return "name: degrade\nduration_s: " + std::to_string(duration) + "\nlidar: " + (lidar ? "true" : "false") +
+         "\ntrucks: 3\ntarget_speed: 6.0\npath: {type: figure_eight, radius: 20, loops: 4}\n"
+         "path_known_to_followers: true\nstart: {gap: 5.0, s: 0}\n"
+         "link: {rate_hz: 50, latency_s: 0.01, drop: 0.02, outages: [[10.0, " +
+         std::to_string(10.0 + outage) + "]]}\n";
+}
+
+sim::RunResult run_degrade(const std::string& text, const stack::TruckParams& truck = {}) {
+  sim::SimParams p = params();
+  p.truck = truck;
+  sim::RunOptions o;
+  o.record = true;
+  return sim::run(sim::parse_scenario(text, "degrade.yaml"), p, o);
+}
+
+double driven(const sim::RunResult& r, int truck, double t0, double t1) {
+  double m = 0.0;
+  for (double t = t0 + 0.02; t <= t1; t += 0.02) {
+    const auto &a = at(r, truck, t - 0.02), &b = at(r, truck, t);
+    m += std::hypot(b.px - a.px, b.py - a.py);
+  }
+  return m;
+}
+
+}  // namespace
+
+// The link silent for 8 s: every truck drives on at half its v_t, the followers behind
+// what their LiDARs see of their leads (no longer masked) at a time gap of 1 s beyond K,
+// the gaps grow to it, nothing is touched, and the convoy forms again when the link is
+// back.
+TEST(SimulatorDegrade, ALostLinkWithTheLidarOnTheConvoyDrivesOnAtAWiderGapAndRejoins) {
+  const sim::RunResult r = run_degrade(degrade_scenario(8.0, true));
+  EXPECT_EQ(r.collisions, 0) << (r.collision_log.empty() ? "" : r.collision_log.front());
+  EXPECT_GT(r.min_gap_m, 1.5);
+  for (int truck = 1; truck <= 3; ++truck) {
+    EXPECT_EQ(at(r, truck, 12.0).mode, static_cast<int>(stack::RunMode::kDegraded)) << truck;
+    EXPECT_NEAR(at(r, truck, 17.5).v, 3.0, 0.3) << truck;  // half of 6
+    EXPECT_GT(driven(r, truck, 10.0, 18.0), 20.0) << truck;
+    EXPECT_EQ(r.final_modes[static_cast<std::size_t>(truck - 1)], stack::RunMode::kConvoy) << truck;
+    EXPECT_GT(at(r, truck, 23.9).v, 5.5) << truck;  // back at v_t
+  }
+  // The time gap: K (2 m) + 1 s x 3 m/s between rear axles, give or take a scan's latency.
+  EXPECT_NEAR(mean_gap(r, 1, 2, 16.0, 17.5), 5.0, 1.5);
+  EXPECT_NEAR(mean_gap(r, 2, 3, 16.0, 17.5), 5.0, 1.5);
+  EXPECT_NEAR(mean_gap(r, 1, 2, 8.0, 9.5), 3.2, 0.2);  // before: d_ref at 6 m/s
+}
+
+// No sensor: a follower cannot know the gap. It closes up to where its lead would stand
+// had it braked at the limit from its last report, and stands; its leader drives on.
+TEST(SimulatorDegrade, WithoutALidarAFollowerStandsBehindItsLeadsWorstCase) {
+  const sim::RunResult r = run_degrade(degrade_scenario(8.0, false));
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_NEAR(at(r, 1, 17.5).v, 3.0, 0.3);
+  EXPECT_LT(at(r, 2, 17.5).v, sim::kStoppedSpeed);
+  EXPECT_LT(at(r, 3, 17.5).v, sim::kStoppedSpeed);
+  // Within its worst case: 0.5 s at 6 m/s before the timeout, then no farther than the
+  // lead's last report braked at 6 m/s^2 (3 m) plus the gap then, less K.
+  EXPECT_LT(driven(r, 2, 10.0, 18.0), 3.0 + 3.0 + 3.2 - 2.0 + 0.5);
+  for (const auto m : r.final_modes) EXPECT_EQ(m, stack::RunMode::kConvoy);
+}
+
+// The bound runs out: after degrade_s the truck stops as it always did; degrade_s 0 stops
+// at once.
+TEST(SimulatorDegrade, TheBoundRunsOutAndTheTrucksStopAndDegradeZeroStopsAtOnce) {
+  stack::TruckParams bounded;
+  bounded.degrade_s = 3.0;
+  const sim::RunResult r = run_degrade(degrade_scenario(12.0, true, 26.0), bounded);
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_GT(at(r, 1, 13.0).v, 2.5);  // lost at 10.5, driving on to 13.5
+  for (int truck = 1; truck <= 3; ++truck) EXPECT_LT(at(r, truck, 18.0).v, sim::kStoppedSpeed) << truck;
+  stack::TruckParams never;
+  never.degrade_s = 0.0;
+  const sim::RunResult s = run_degrade(degrade_scenario(8.0, true), never);
+  EXPECT_EQ(s.collisions, 0);
+  for (int truck = 1; truck <= 3; ++truck) {
+    EXPECT_LT(at(s, truck, 14.0).v, sim::kStoppedSpeed) << truck;
+    EXPECT_LT(driven(s, truck, 10.0, 18.0), 10.0) << truck;
   }
 }

@@ -86,7 +86,7 @@ TEST(TruckConfig, ServoLimitsOutOfOrderAreRefused) {
 // anything beyond 10 s are refused; the firmware's default of 1 s is allowed.
 TEST(TruckConfig, CommandTimeoutIsRequiredAndBounded) {
   std::string e = error_of(replaced(shipped(), "command_timeout_ms: 100.0", "command_timeout_ms: 0"));
-  EXPECT_NE(e.find("edited.yaml:40: key 'vesc.command_timeout_ms' = 0 is out of range; allowed [20, 10000] ms"),
+  EXPECT_NE(e.find("edited.yaml:44: key 'vesc.command_timeout_ms' = 0 is out of range; allowed [20, 10000] ms"),
             std::string::npos)
       << e;
   e = error_of(replaced(shipped(), "command_timeout_ms: 100.0", "command_timeout_ms: .nan"));

@@ -57,10 +57,20 @@ StopFigure stop_figure(const StopCheck& c, const std::vector<Sample>& tr, int tr
 }
 
 // "truck 2 stands", "trucks 2,3 stand".
-std::string trucks_text(const std::vector<int>& t) {
+std::string trucks_text(const std::vector<int>& t, const char* one = "stands", const char* many = "stand") {
   std::string s = t.size() == 1 ? "truck " : "trucks ";
   for (std::size_t i = 0; i < t.size(); ++i) s += (i ? "," : "") + std::to_string(t[i]);
-  return s + (t.size() == 1 ? " stands" : " stand");
+  return s + " " + (t.size() == 1 ? one : many);
+}
+
+// The way a truck's rear axle went between from_s and to_s [m], from its recorded ticks.
+double distance_driven(const std::vector<Sample>& series, double from_s, double to_s) {
+  double m = 0.0;
+  for (std::size_t k = 1; k < series.size(); ++k) {
+    if (series[k].t <= from_s || series[k].t > to_s) continue;
+    m += std::hypot(series[k].px - series[k - 1].px, series[k].py - series[k - 1].py);
+  }
+  return m;
 }
 
 }  // namespace
@@ -116,6 +126,29 @@ CheckResult evaluate(const Scenario& sc, const RunResult& r, double vehicle_dece
       }
     }
   }
+  for (const DriveCheck& d : c.drives) {
+    out.criterion += "; " + trucks_text(d.trucks, "drives", "drive") + " at least " + fmt(1, d.min_distance_m) +
+                     " m from " + fmt(1, d.from_s) + " to " + fmt(1, d.to_s) + " s";
+    for (int t : d.trucks) {
+      if (t > r.trucks || r.series.size() < static_cast<std::size_t>(t)) continue;
+      const double m = distance_driven(r.series[static_cast<std::size_t>(t - 1)], d.from_s, d.to_s);
+      out.drives.push_back({t, d.from_s, d.to_s, m, d.min_distance_m, m >= d.min_distance_m});
+      out.figure += "; truck " + std::to_string(t) + " drove " + fmt(1, m) + " m";
+      if (!(m >= d.min_distance_m)) {
+        out.failures.push_back("truck " + std::to_string(t) + ": drove " + fmt(2, m) + " m from " + fmt(1, d.from_s) +
+                               " to " + fmt(1, d.to_s) + " s, not " + fmt(1, d.min_distance_m));
+      }
+    }
+  }
+  if (c.rejoined) {
+    out.criterion += "; every truck ends in CONVOY";
+    for (std::size_t i = 0; i < r.final_modes.size(); ++i) {
+      const stack::RunMode m = r.final_modes[i];
+      if (m != stack::RunMode::kConvoy && m != stack::RunMode::kPlanner) {
+        out.failures.push_back("truck " + std::to_string(i + 1) + " ends in " + stack::to_string(m));
+      }
+    }
+  }
   out.pass = out.failures.empty();
   return out;
 }
@@ -159,6 +192,12 @@ nlohmann::ordered_json to_json(const CheckResult& c) {
     stops.push_back(s);
   }
   j["stops"] = stops;
+  nlohmann::ordered_json drives = nlohmann::ordered_json::array();
+  for (const DriveFigure& f : c.drives) {
+    drives.push_back({{"truck", f.truck}, {"from_s", f.from_s}, {"to_s", f.to_s}, {"distance_m", f.distance_m},
+                      {"min_distance_m", f.min_distance_m}, {"pass", f.pass}});
+  }
+  j["drives"] = drives;
   return j;
 }
 

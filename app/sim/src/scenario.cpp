@@ -184,7 +184,7 @@ void read_faults(const MapView& r, const Scenario& s, std::vector<Fault>& out) {
 
 // check: what `convoy-sim faults` requires of the run.
 Check read_check(const MapView& c, const Scenario& s) {
-  c.allow_only({"min_gap_m", "max_offset_m", "stops"});
+  c.allow_only({"min_gap_m", "max_offset_m", "stops", "drives", "rejoined"});
   Check k;
   k.min_gap_m = c.number("min_gap_m", {0, 100, "m"});
   k.max_offset_m = c.number_or("max_offset_m", -1.0, {0, 100, "m"});
@@ -209,6 +209,27 @@ Check read_check(const MapView& c, const Scenario& s) {
       k.stops.push_back(sc);
     }
   }
+  if (c.has("drives")) {
+    const YAML::Node list = c.get("drives");
+    if (!list.IsSequence()) c.fail(list, "key 'check.drives' must be a list of {trucks, from_s, to_s, min_distance_m}");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const MapView st(c.doc(), list[i], config::yaml::element_key("check.drives", i));
+      st.allow_only({"trucks", "from_s", "to_s", "min_distance_m"});
+      DriveCheck dc;
+      const YAML::Node t = st.get("trucks");
+      if (!t.IsSequence() || t.size() == 0) st.fail(t, "key '" + st.key("trucks") + "' must be a list of truck numbers");
+      for (std::size_t j = 0; j < t.size(); ++j) {
+        dc.trucks.push_back(static_cast<int>(c.doc().number(t[j], config::yaml::element_key(st.key("trucks"), j),
+                                                            {1, static_cast<double>(s.trucks), "", true})));
+      }
+      dc.from_s = st.number("from_s", {0, s.duration_s, "s"});
+      dc.to_s = st.number("to_s", {0, s.duration_s, "s"});
+      if (dc.to_s <= dc.from_s) st.fail(st.get("to_s"), "key '" + st.key("to_s") + "' must be later than from_s");
+      dc.min_distance_m = st.number("min_distance_m", {0, 10000, "m"});
+      k.drives.push_back(dc);
+    }
+  }
+  k.rejoined = c.boolean_or("rejoined", false);
   return k;
 }
 

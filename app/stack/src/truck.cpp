@@ -122,6 +122,7 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
       last_target_ = 0.0;
       stack_fallback_ = false;
       planner_active_ = false;
+      lead_silent_since_ = follow_silent_since_ = -1.0;
       return {0.0, 0.0};  // hold still
     case RunMode::kSafeStop:
     case RunMode::kFault:
@@ -135,33 +136,87 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
     case RunMode::kDegraded:
       break;
   }
-  if (!lead_lost) lead_stop_.clear();
-  if (!follow_lost) follow_stop_.clear();
   const bool command_fresh =
       leader_ && in.command.heard && in.t - in.command.received_t <= p_.leader_command_timeout_s;
   target_speed_ = choose_target_speed(in, command_fresh, lead_usable);
+
+  // Degrade, don't stop. A silent neighbour (its messages lost; not an untrusted one,
+  // whose claims the LiDAR contradicts: that truck is not driven beside) leaves the truck
+  // driving on for degrade_s at degrade_speed_factor of the v_t it drove for when the
+  // neighbour fell silent (never above a live v_t: a station's stop still stops it), with
+  // the lead silent behind what it can see of the truck ahead (lead_lost_speed_cap). It
+  // publishes that v_t: its followers take it as always, and its lead, hearing it
+  // DEGRADED, drives no faster (below), so the convoy slows as one instead of leaving a
+  // degraded truck behind. Then it stops as before.
+  const bool lead_silent = lead_expected_ && !out.lead_fresh;
+  const bool follow_silent = follow_expected_ && !out.follow_fresh;
+  if (!lead_silent) lead_silent_since_ = -1.0;
+  if (!follow_silent) follow_silent_since_ = -1.0;
+  if (lead_silent && lead_silent_since_ < 0.0) {
+    lead_silent_since_ = in.t;
+    lead_v_t_ = last_target_;
+    gap_holds_still_ = false;
+  }
+  if (follow_silent && follow_silent_since_ < 0.0) {
+    follow_silent_since_ = in.t;
+    follow_v_t_ = last_target_;
+  }
+  const bool degrade_lead =
+      lead_silent && out.lead_trusted && p_.degrade_s > 0.0 && in.t - lead_silent_since_ < p_.degrade_s;
+  const bool degrade_follow =
+      follow_silent && out.follow_trusted && p_.degrade_s > 0.0 && in.t - follow_silent_since_ < p_.degrade_s;
+  if (degrade_lead) target_speed_ = p_.degrade_speed_factor * std::min(lead_v_t_, controller_.vehicle.speed_max);
+  if (degrade_follow) target_speed_ = std::min(target_speed_, p_.degrade_speed_factor * follow_v_t_);
+  // A follower heard DEGRADED drives for the v_t it publishes: no faster than that. One
+  // that asks for 0 (its own bound ran out), or stands for good (SAFE_STOP or FAULT: it
+  // waits for an operator), is waited for as a follower lost for good: the convoy stays
+  // together for whoever comes.
+  bool follow_waits = false;
+  if (follow_usable) {
+    const NeighbourState& f = in.follow.heard->state;
+    if (f.mode == static_cast<std::uint8_t>(RunMode::kDegraded) && std::isfinite(f.target_speed)) {
+      target_speed_ = std::min(target_speed_, std::max(0.0, f.target_speed));
+      follow_waits = !(f.target_speed > 0.0);
+    }
+    follow_waits = follow_waits || f.mode == static_cast<std::uint8_t>(RunMode::kSafeStop) ||
+                   f.mode == static_cast<std::uint8_t>(RunMode::kFault);
+  }
+  const bool lead_stops = lead_lost && !degrade_lead;
+  const bool follow_stops = (follow_lost && !degrade_follow) || follow_waits;
+  if (!lead_stops) lead_stop_.clear();
+  if (!follow_stops) follow_stop_.clear();
+  const double speed_cap =
+      degrade_lead ? lead_lost_speed_cap(in, target_speed_) : controller_.vehicle.speed_max;
 
   StackInputs si;
   si.ego = in.ego.odom;
   if (lead_usable) si.lead = in.lead.heard->state;
   if (follow_usable) si.follow = in.follow.heard->state;
   si.lead_expected = lead_expected_;
-  // Follower lost: its term is dropped (it is absent); slow down and wait for it.
-  si.target_speed = follow_lost ? 0.0 : target_speed_;
+  si.drive_on_without_lead = degrade_lead;
+  // Follower lost for good: its term is dropped (it is absent); slow down and wait for it.
+  si.target_speed = follow_stops ? 0.0 : std::min(target_speed_, speed_cap);
   si.grid = in.grid;
   out.stack = stack_->step(si, in.t);
   stack_fallback_ = out.stack.mode == Mode::kFallback;
   planner_active_ = out.stack.planner.active;
+  free_road_m_ = out.stack.free_road_m;
+  path_left_m_ = out.stack.path_left_m;
   hal::ActuatorCommand cmd = out.stack.cmd;
+  cmd.speed = std::min(cmd.speed, speed_cap);
+  if (degrade_lead || degrade_follow) {
+    counters_.degraded_driving_s += dt;
+    counters_.degraded_distance_m += std::max(0.0, in.ego.odom.v) * dt;
+  }
   // v_t 0 alone stops a first truck, but a middle truck's lead term keeps it with a lead
   // that does not know: the stop at stop_decel makes it wait, and its lead then waits for
   // it through its own follow term (the paper's tunnel case).
-  if (follow_lost) {
+  if (follow_stops) {
     if (!follow_stop_.active()) follow_stop_.start(in.ego.speed_measured, cmd.steer, p_.stop_decel);
     cmd.speed = std::min(cmd.speed, follow_stop_.next(dt).speed);
   }
-  // Lead lost: where it is is unknown. Stop at the deceleration limit, still steering
-  // along the path.
+  // Lead lost (for good, or untrusted): where it is is unknown. Stop at the deceleration
+  // limit, still steering along the path.
   // Both stops at the limit below: the ramp leads the speed loop by speed_lead_s, as the
   // stack's setpoints do, so the loop's lag behind its setpoint is driven, not added to
   // the stop.
@@ -170,7 +225,7 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
     if (!stop.active()) stop.start(in.ego.speed_measured - decel * stack_->speed_lead_s(), cmd.steer, decel);
     cmd.speed = std::min(cmd.speed, stop.next(dt).speed);
   };
-  if (lead_lost) brake_at_limit(lead_stop_);
+  if (lead_stops) brake_at_limit(lead_stop_);
   // A commanded stop (v_t 0: the station's or the mission's for truck 1, passed down the
   // convoy to the others) brakes at the deceleration limit, still steering along the
   // path, and holds the truck standing: the convoy cost alone eases into a stop over
@@ -180,12 +235,12 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   // messages stop its follower the same way (lead_lost above).
   // Only a stop from a target above 0: a convoy starting up passes its first v_t down one
   // truck at a time, and a follower not told yet must not hold still for it.
-  // A lost lead's v_t of 0 is not a command: lead_stop_ above stops the truck for it. After
-  // the joystick, its speed counts as the last target: the station's silence then stops
-  // a truck the joystick left moving.
+  // A lost lead's v_t of 0 is not a command: lead_stop_ above stops the truck for it, or
+  // the degrade drives on. After the joystick, its speed counts as the last target: the
+  // station's silence then stops a truck the joystick left moving.
   const bool joystick = command_fresh && in.command.kind == LeaderCommand::Kind::kJoystick;
-  const bool stop_commanded =
-      target_speed_ <= 0.0 && !joystick && !lead_lost && (command_stop_.active() || last_target_ > 0.0);
+  const bool stop_commanded = target_speed_ <= 0.0 && !joystick && !lead_lost && !follow_stops &&
+                              (command_stop_.active() || last_target_ > 0.0);
   last_target_ = joystick ? std::max(0.0, in.command.target_speed) : target_speed_;
   if (stop_commanded) {
     brake_at_limit(command_stop_);
@@ -197,6 +252,51 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
     cmd = {std::max(0.0, in.command.target_speed), in.command.steer};  // the joystick drives truck 1
   }
   return cmd;
+}
+
+// The lead silent, the truck driving on: no faster than v_deg, and keeping the time gap
+// degrade_time_gap_s beyond K to what is ahead, at a distance d between rear axles:
+//   v = (d - K) / time_gap (an ACC's constant time gap on range alone),
+// and no faster than it can stand within d less a body at the deceleration limit (the
+// actuators' lag driven at the speed now). What is ahead:
+//  - with a grid, once the lead's mask is gone from it (kMaskedGridS after the silence
+//    began), the free road ahead on the path: the LiDAR's range to the lead, or to
+//    whatever is nearer;
+//  - without one, the lead's last state braked at the deceleration limit from its sample
+//    (straight on along its heading): the worst a lead that still drives can have done. The
+//    truck closes up to it and stands: without a sensor it cannot know the gap;
+//  - and never beyond its own path's end (a follower on the lead's breadcrumbs knows the
+//    way only as far as the lead's last report).
+// Below kHoldBelow m/s it stands, until the gap allows kGoAbove: "the gap cannot be kept".
+double Truck::lead_lost_speed_cap(const TruckInputs& in, double v_deg) {
+  constexpr double kMaskedGridS = 0.3;  // a grid from a scan before the track expired may still mask the lead
+  constexpr double kHoldBelow = 0.3, kGoAbove = 0.6;  // [m/s]
+  const auto& veh = controller_.vehicle;
+  const auto& lp = controller_.planner.paths;
+  const double decel = -veh.accel_min;
+  const hal::Odometry& o = in.ego.odom;
+  double d = control::kInf;
+  const bool see = std::isfinite(free_road_m_) && in.t - lead_silent_since_ >= kMaskedGridS;
+  if (see) {
+    d = free_road_m_ + lp.margin_m + lp.length_m;  // free advance to rear-axle distance
+  } else if (in.lead.heard) {
+    const NeighbourState& l = in.lead.heard->state;
+    const double v = std::isfinite(l.v) ? std::max(0.0, l.v) : 0.0;
+    const double ahead = v * v / (2.0 * decel);
+    const double gx = l.px + ahead * std::cos(l.yaw), gy = l.py + ahead * std::sin(l.yaw);
+    d = std::hypot(gx - o.px, gy - o.py);
+    if (!std::isfinite(d)) d = 0.0;
+  } else {
+    d = 0.0;
+  }
+  if (std::isfinite(path_left_m_)) d = std::min(d, path_left_m_);
+  const double k = controller_.gains.k_min_gap;
+  const double v_now = std::isfinite(o.v) ? std::max(0.0, o.v) : 0.0;
+  double cap = std::min(v_deg, std::max(0.0, d - k) / p_.degrade_time_gap_s);
+  cap = std::min(cap, speed_to_stand_within(d - lp.length_m - lp.margin_m, v_now, veh, stack_->speed_lead_s(),
+                                            controller_.planner.stop_buffer_m));
+  gap_holds_still_ = gap_holds_still_ ? cap < kGoAbove : cap < kHoldBelow;
+  return gap_holds_still_ ? 0.0 : cap;
 }
 
 hal::ActuatorCommand Truck::within_limits(hal::ActuatorCommand c) {

@@ -77,6 +77,23 @@ std::size_t states_short_of_lead(std::span<const State> states, const std::optio
   return n;
 }
 
+double free_road_ahead(const control::OccupancyView& grid, const control::Path& path, double s0,
+                       const control::LocalPlannerParams& lp, double step_m) {
+  if (!control::view_valid(grid) || !path.usable() || !std::isfinite(s0) || !(step_m > 0.0)) return control::kNaN;
+  const double reach = 0.5 * std::min(grid.cells_x, grid.cells_y) * grid.resolution;
+  const double body = 0.5 * lp.wheelbase_m + 0.5 * lp.length_m + lp.margin_m;  // rear axle to the grown front
+  const Vec2 centre(grid.px, grid.py);
+  const double s_from = std::clamp(s0, path.s_begin(), path.s_end());
+  for (double ds = 0.0;; ds += step_m) {
+    const double s = s_from + ds;
+    if (s > path.s_end()) return path.s_end() - s_from;  // free to the path's end
+    const Vec2 p = path.point_at(s);
+    if ((p - centre).norm() + body > reach) return ds;  // free as far as the grid sees
+    const State one[] = {State(p.x(), p.y(), path.heading_at(s), 0.0)};
+    if (control::trajectory_blocked(grid, one, lp.length_m, lp.width_m, lp.wheelbase_m, lp.margin_m)) return ds;
+  }
+}
+
 template <int N>
 TruckStack<N>::TruckStack(const StackParams& p, const control::Path* path)
     : params_(p),
@@ -151,7 +168,15 @@ bool TruckStack<N>::plan_around(const StackInputs& in, const control::ConvoyInpu
   po.checked = true;
   const std::optional<State> lead_now = ci.lead ? std::optional<State>(ci.lead->x) : std::nullopt;
   const control::OccupancyView grid = grid_without_lead(in.grid, lead_now, lp, veh.speed_max);
-  const std::span<const State> ahead(X.data(), states_short_of_lead(std::span<const State>(X.data(), X.size()), lead_now));
+  // Driving on without a lead (degrade): up to the free road's end, where the truck ahead
+  // is, whose gap the truck keeps by its speed (it does not go round it).
+  std::optional<State> short_of = lead_now;
+  if (!ci.lead && in.drive_on_without_lead && std::isfinite(out.free_road_m) && std::isfinite(ego_s_)) {
+    const double s = ego_s_ + out.free_road_m;
+    const Vec2 p = path_.path().point_at(s);
+    short_of = State(p.x(), p.y(), path_.path().heading_at(s), 0.0);
+  }
+  const std::span<const State> ahead(X.data(), states_short_of_lead(std::span<const State>(X.data(), X.size()), short_of));
   po.convoy_blocked = control::trajectory_blocked(grid, ahead, lp.length_m, lp.width_m, lp.wheelbase_m, lp.margin_m);
   po.active = switch_.update(po.convoy_blocked);
   if (!po.active) {
@@ -283,8 +308,8 @@ StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
   const bool is_follower = path_.breadcrumbs() || in.lead_expected;
   out.mode = Mode::kConvoy;
   if (is_follower && !ci.lead) {
-    out.mode = Mode::kLeadLost;  // stop on the path where we are
-    ci.target_speed = 0.0;
+    out.mode = Mode::kLeadLost;  // stop on the path where we are, or drive on as the truck says
+    if (!in.drive_on_without_lead) ci.target_speed = 0.0;
   }
   if (path_.breadcrumbs() && !path.usable()) {
     // No path yet (lead not heard): hold still.
@@ -305,6 +330,9 @@ StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
     ego_s_ = co.ego_s;
     out.ego_s = co.ego_s;
   }
+
+  if (std::isfinite(ego_s_)) out.path_left_m = path.s_end() - ego_s_;
+  if (is_follower && !ci.lead) out.free_road_m = free_road_ahead(in.grid, path, ego_s_, paths_.params());
 
   const double v_now = std::isfinite(ego(control::kV)) ? std::max(0.0, ego(control::kV)) : 0.0;
   out.cmd = setpoints(controller_.solver(), co.u_from_solver, co.u, v_now);

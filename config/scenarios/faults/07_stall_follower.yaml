@@ -1,8 +1,11 @@
 # Fault campaign (convoy-sim faults): the middle truck's convoyd is stopped (SIGSTOP) for
 # 3 s at 20 s: no step, no command, no message. Its motor controller's command timeout
 # (1 s, the VESC's APPCONF_TIMEOUT_MSEC) brakes its vehicle at the deceleration limit; its
-# neighbours lose it after runtime.neighbour_timeout_s (0.5 s) and stop: truck 3 at the
-# deceleration limit (a lost lead), truck 1 at runtime.stop_decel (a lost follower).
+# neighbours lose it after runtime.neighbour_timeout_s (0.5 s). Truck 3, following on
+# breadcrumbs without a LiDAR, closes up behind its lead's worst case (its last report
+# braked at the limit) and stands. Truck 1 degrades and drives on at half its v_t
+# (runtime.degrade_*), waits when truck 2 is heard again far behind, and the convoy forms
+# again.
 name: stall_follower
 description: truck 2 stalled (no steps, commands or messages) for 3 s from 20 s, infinity loop at 6 m/s
 duration_s: 40
@@ -21,4 +24,7 @@ check:
     - {trucks: [2], from_s: 20.0, by_s: 23.0, decel: 6.0, allowance_m: 7.0}
     # 0.5 s at 6 m/s before the neighbour is lost, 1 m for the lag.
     - {trucks: [3], from_s: 20.0, by_s: 23.0, decel: 6.0, allowance_m: 4.0}
-    - {trucks: [1], from_s: 20.0, by_s: 23.0, decel: 3.0, allowance_m: 4.0}
+  drives:
+    # 3 s at half of 6 m/s, less the slowing down.
+    - {trucks: [1], from_s: 20.5, to_s: 23.0, min_distance_m: 6.0}
+  rejoined: true

@@ -20,6 +20,11 @@ struct RuntimeParams {
   double init_timeout_s = 5.0;     // no odometry this long after start is a FAULT [s]
   int fallbacks_to_stop = 25;      // consecutive fallback periods that latch SAFE_STOP
   double stop_decel = 3.0;         // controlled stop deceleration [m/s^2]
+  // Degrade, don't stop (stack::TruckParams): a lost neighbour leaves the truck driving on
+  // for degrade_s at degrade_speed_factor of v_t, degrade_time_gap_s behind what is ahead.
+  double degrade_s = 10.0;             // [s]
+  double degrade_speed_factor = 0.5;   // [-]
+  double degrade_time_gap_s = 1.0;     // [s]
   double shutdown_stop_s = 0.2;    // on SIGINT/SIGTERM, stop commands are sent this long [s]
   int dds_receive_priority = 55;   // SCHED_FIFO priority of Cyclone's receive thread; 0: SCHED_OTHER
   // Neighbour clocks (comms/clock_sync.hpp): a neighbour whose offset is known less well

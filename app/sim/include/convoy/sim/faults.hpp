@@ -25,6 +25,14 @@ struct StopFigure {
   bool pass = false;           // distance_m <= bound_m and stopped_at_s <= by_s
 };
 
+struct DriveFigure {  // one truck of a drives check
+  int truck = 0;
+  double from_s = 0.0, to_s = 0.0;
+  double distance_m = 0.0;      // driven in the window [m]
+  double min_distance_m = 0.0;  // required [m]
+  bool pass = false;
+};
+
 struct CheckResult {
   std::string name, file;
   std::string injects;    // the scenario's description
@@ -39,6 +47,7 @@ struct CheckResult {
   double loss = 0.0;          // copies lost / copies sent on the radio link
   double max_offset_m = 0.0;  // largest distance of any truck's rear axle from the mission path [m]
   std::vector<StopFigure> stops;
+  std::vector<DriveFigure> drives;
 };
 
 // Applies sc.check (which must be there) to `r`, a run made with RunOptions::record.

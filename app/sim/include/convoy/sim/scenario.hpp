@@ -53,10 +53,19 @@ struct StopCheck {
   double decel = 0.0;        // [m/s^2] the deceleration the distance is measured against; 0: the vehicle's |accel_min|
   double allowance_m = 0.0;  // [m] stated allowance on top of v0^2 / (2 decel)
 };
+// A truck that must keep driving (degrade, don't stop): at least min_distance_m [m]
+// between from_s and to_s [s].
+struct DriveCheck {
+  std::vector<int> trucks;
+  double from_s = 0.0, to_s = 0.0;
+  double min_distance_m = 0.0;
+};
 struct Check {
   double min_gap_m = 0.0;      // the smallest footprint gap must stay above this [m]
   double max_offset_m = -1.0;  // < 0: not checked; else every truck stays this close to the path [m]
   std::vector<StopCheck> stops;
+  std::vector<DriveCheck> drives;
+  bool rejoined = false;       // every truck ends in CONVOY or PLANNER (the convoy formed again)
 };
 inline constexpr double kStoppedSpeed = 0.05;  // [m/s] a truck below this stands
 

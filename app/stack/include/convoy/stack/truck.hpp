@@ -36,6 +36,13 @@ struct TruckParams {
   int fallbacks_to_stop = 25;        // consecutive stack fallbacks that latch SAFE_STOP
   double stop_decel = 3.0;           // controlled stop and follower-lost stop [m/s^2]
   double leader_command_timeout_s = 1.0;  // station silence after which truck 1 stops [s]
+  // Degrade, don't stop: a neighbour lost (silent; an untrusted one is not driven beside)
+  // leaves the truck driving on for degrade_s at degrade_speed_factor of its v_t, behind
+  // what it can see of the truck ahead at a time gap of degrade_time_gap_s; then it stops.
+  // degrade_s 0: it stops at once.
+  double degrade_s = 10.0;              // [s]
+  double degrade_speed_factor = 0.5;    // [-] of v_t
+  double degrade_time_gap_s = 1.0;      // [s] behind the truck ahead, beyond K
 };
 
 struct EgoInput {
@@ -95,6 +102,8 @@ struct TruckOutputs {
 struct TruckCounters {
   std::uint64_t nonfinite_commands = 0;  // commands that were not finite and became a stop
   double target_speed_max = 0.0;         // the highest v_t aimed for [m/s]
+  double degraded_driving_s = 0.0;       // time driven on with a neighbour lost [s]
+  double degraded_distance_m = 0.0;      // ...and the way driven then [m]
 };
 
 class Truck {
@@ -124,6 +133,8 @@ class Truck {
   hal::ActuatorCommand drive(const TruckInputs& in, TruckOutputs& out);
   double choose_target_speed(const TruckInputs& in, bool command_fresh, bool lead_fresh);
   hal::ActuatorCommand within_limits(hal::ActuatorCommand c);
+  // Degrade with the lead lost: the speed the gap to what is ahead allows (see truck.cpp).
+  double lead_lost_speed_cap(const TruckInputs& in, double v_deg);
 
   TruckParams p_;
   control::ControllerParams controller_;
@@ -137,6 +148,13 @@ class Truck {
   bool planner_active_ = false;  // the last step's planner drove: an input of the mode machine
   bool ever_commanded_ = false;  // the station has spoken at least once
   double target_speed_ = 0.0;
+  // Degrade: since when each neighbour has been silent (-1: it is not), the v_t driven
+  // when it fell silent, the free road and path end the stack saw last period, and
+  // whether the gap has the truck standing.
+  double lead_silent_since_ = -1.0, follow_silent_since_ = -1.0;
+  double lead_v_t_ = 0.0, follow_v_t_ = 0.0;  // v_t when each fell silent
+  double free_road_m_ = control::kNaN, path_left_m_ = control::kNaN;
+  bool gap_holds_still_ = false;
   std::uint32_t mission_seq_ = 0;
   hal::ActuatorCommand last_{};
   TruckCounters counters_;

@@ -18,6 +18,9 @@ namespace convoy::stack {
   p.init_timeout_s = rp.init_timeout_s;
   p.fallbacks_to_stop = rp.fallbacks_to_stop;
   p.stop_decel = rp.stop_decel;
+  p.degrade_s = rp.degrade_s;
+  p.degrade_speed_factor = rp.degrade_speed_factor;
+  p.degrade_time_gap_s = rp.degrade_time_gap_s;
   return p;
 }
 

@@ -29,6 +29,10 @@ struct StackInputs {
   std::optional<NeighbourState> follow;   // truck i+1
   bool lead_expected = false;             // this truck has a truck i-1 (not the first)
   double target_speed = 0.0;              // v_t [m/s], from the mission (leader command)
+  // A follower whose lead is lost: false, it stops on its path (v_t 0); true, it drives on
+  // along its path at target_speed, which the truck keeps within the gap it can see
+  // (Truck: degrade, don't stop), and Algorithm 1 checks only up to the free road's end.
+  bool drive_on_without_lead = false;
   // The obstacle grid perception built last (control::OccupancyView; its counts must live
   // until step() returns). Invalid (the default): no obstacle information, the planner
   // stays off.
@@ -88,6 +92,12 @@ struct StackOutputs {
   bool lead_used = false;
   bool follow_used = false;
   PlannerOutputs planner{};
+  // A follower without a lead, with a grid: how far its rear axle can go along its path
+  // before its footprint, grown by the planner's margin, touches an occupied cell: the
+  // LiDAR's range to the truck ahead (no longer masked once lost) or whatever is nearer,
+  // as far as the grid reaches. NaN otherwise.
+  double free_road_m = control::kNaN;
+  double path_left_m = control::kNaN;  // [m] its path's end ahead of its arc length
 };
 
 // The path set's parameters for this truck: the planner's, with the vehicle's wheelbase
@@ -122,6 +132,14 @@ struct StackOutputs {
 // lead, the lead reaches first and sees nearer. No lead: all of them.
 [[nodiscard]] std::size_t states_short_of_lead(std::span<const control::State> states,
                                                const std::optional<control::State>& lead);
+
+// The free road ahead [m] (StackOutputs::free_road_m): `path` sampled every step_m from
+// arc length s0, the footprint of lp (length, width, wheelbase, margin) at each sample
+// checked against `grid` as trajectory_blocked() does; the distance to the first that
+// touches, or to the grid's reach (its inscribed circle) or the path's end. NaN without
+// a usable grid, path or s0.
+[[nodiscard]] double free_road_ahead(const control::OccupancyView& grid, const control::Path& path, double s0,
+                                     const control::LocalPlannerParams& lp, double step_m = 0.1);
 
 template <int N>
 class TruckStack {
