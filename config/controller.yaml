@@ -19,7 +19,7 @@ cost:
   # Diagonals over the state (px [m], py [m], yaw [rad], v [m/s]) and control (accel, steer).
   q_traj: [1.0, 1.0, 0.5, 0.5]       # Q, path tracking; each allowed [0, 1e6]
   q_terminal: [2.0, 2.0, 1.0, 1.0]   # Q_f, terminal path tracking; each allowed [0, 1e6]
-  r: [0.1, 20.0]                     # R on (accel, steer); each allowed [1e-6, 1e6]
+  r: [0.1, 40.0]                     # R on (accel, steer): the steering weight smooths the period-to-period steering (tight turns: e_m1 0.107 -> 0.102 m, seeds 1-6); each allowed [1e-6, 1e6]
   q_lead: [4.0, 4.0, 0.0, 0.2]       # Q_lead, toward d_ref behind the lead; each allowed [0, 1e6]
   q_follow: [2.0, 2.0, 0.0, 0.1]     # Q_follow, toward d_ref ahead of the follower; each allowed [0, 1e6]
 

@@ -842,9 +842,9 @@ TEST(ConvoydLog, ReplayOfA20SecondRunIsBitForBitAndAChangedGainShowsWhereItActs)
 
   // The acceleration weight of R: it changes the solves, and nothing before the first.
   std::string ctl = slurp(kConfigDir + "/controller.yaml");
-  const auto at = ctl.find("r: [0.1, 20.0]");
+  const auto at = ctl.find("r: [0.1, 40.0]");
   ASSERT_NE(at, std::string::npos);
-  ctl.replace(at, 14, "r: [0.2, 20.0]");
+  ctl.replace(at, 14, "r: [0.2, 40.0]");
   const std::string changed = write_file("changed_controller.yaml", ctl);
   nlohmann::json diff = run_replay({"replay", log, "--json", "--controller", changed}, code);
   EXPECT_EQ(code, 1);

@@ -79,7 +79,7 @@ TEST(ControllerConfig, ShippedFileLoadsWithItsValues) {
   EXPECT_EQ(p.horizon, 40);
   EXPECT_EQ(p.solver.max_iterations, 1);
   EXPECT_DOUBLE_EQ(p.gains.q_lead(1), 4.0);
-  EXPECT_DOUBLE_EQ(p.gains.r(1), 20.0);
+  EXPECT_DOUBLE_EQ(p.gains.r(1), 40.0);
 }
 
 TEST(ControllerConfig, EverySchemaKeyIsDocumentedInTheShippedFile) {
@@ -121,7 +121,7 @@ TEST(ControllerConfig, UnknownMissingWrongTypeAndUnsupported) {
   EXPECT_NE(e.find("allowed 20, 40 or 80"), std::string::npos) << e;
   e = error_of(replaced(base, "max_iterations: 1 ", "max_iterations: 2.5 "));
   EXPECT_NE(e.find("whole numbers"), std::string::npos) << e;
-  e = error_of(replaced(base, "r: [0.1, 20.0]", "r: [0.1]"));
+  e = error_of(replaced(base, "r: [0.1, 40.0]", "r: [0.1]"));
   EXPECT_NE(e.find("list of 2 numbers"), std::string::npos) << e;
   e = error_of("vehicle: [1, 2\n");
   EXPECT_NE(e.find("YAML syntax error"), std::string::npos) << e;

@@ -115,10 +115,15 @@ double arc_error(double steer, double speed, const Control& r) {
 
 }  // namespace
 
+// A heavy steering weight on the absolute angle: the convoy controller's R when these
+// cases were written (steering 20; it is 40 now, for the tight turns). The path follower
+// runs its own planner.r_path; these cases show why.
+const Control kHeavyR(0.1, 20.0);
+
 TEST(PathFollower, HoldsTheArcsOfThePathSetAtSpeed) {
   const ControllerParams params{};
   for (const double steer : {0.125, 0.25}) {
-    EXPECT_LT(arc_error(steer, 4.0, params.gains.r), 0.05) << "steer " << steer;
+    EXPECT_LT(arc_error(steer, 4.0, kHeavyR), 0.05) << "steer " << steer;
   }
   // With a light steering weight the follower holds them at walking pace too (the weight,
   // not the references, is what the disabled test below is about).
@@ -126,7 +131,7 @@ TEST(PathFollower, HoldsTheArcsOfThePathSetAtSpeed) {
   for (const double steer : {0.125, 0.25}) EXPECT_LT(arc_error(steer, 1.5, light), 0.05) << "steer " << steer;
 }
 
-// With the convoy controller's R (steering 20, on the absolute angle) the follower settled
+// With the heavy R (steering 20, on the absolute angle) the follower settled
 // outside a constant arc: at 1.5 m/s 0.17 m on the 0.125 rad arc and 0.23 m on the 0.25 rad
 // one, more than the 0.1 m margin the path was checked free with, and the planner drives
 // slowly near obstacles, exactly there. Its own r_path (steering 1) holds them.
@@ -134,7 +139,7 @@ TEST(PathFollower, HoldsTheArcsOfThePathSetAtLowSpeedWithinTheMargin) {
   const ControllerParams params{};
   for (const double steer : {0.125, 0.25}) {
     EXPECT_LT(arc_error(steer, 1.5, params.planner.r_path), params.planner.paths.margin_m) << "steer " << steer;
-    EXPECT_GT(arc_error(steer, 1.5, params.gains.r), params.planner.paths.margin_m) << "steer " << steer;
+    EXPECT_GT(arc_error(steer, 1.5, kHeavyR), params.planner.paths.margin_m) << "steer " << steer;
   }
 }
 

@@ -325,6 +325,31 @@ TEST(StackPlanner, ATruckBeyondTheLeadDoesNotStartThePlanner) {
   EXPECT_TRUE(f2.step(lead_inputs(f2, between.view), false).planner.convoy_blocked);
 }
 
+// The free road a degraded follower keeps its gap to: the distance its rear axle can go
+// along its path before its footprint (grown by the margin) touches an occupied cell.
+TEST(StackPlanner, TheFreeRoadEndsWhereTheFootprintMeetsTheFirstObstacle) {
+  Fixture f;
+  const auto& lp = f.lp();
+  Grid g;  // round x = 20; the path is the x axis
+  g.fill(25.0, 25.5, -0.15, 0.15);  // a truck's rear 5 m ahead of the rear axle at 20
+  const double front = 0.5 * lp.wheelbase_m + 0.5 * lp.length_m + lp.margin_m;
+  const double free = stack::free_road_ahead(g.view, *f.path, kEgoX, lp);
+  // Its first cell's centre is at 25.05; a cell counts half its diagonal early.
+  EXPECT_NEAR(free, 25.05 - kEgoX - front - 0.5 * std::sqrt(2.0) * 0.1, 0.11);
+  // An empty grid: free as far as the grid reaches (its inscribed circle, 10 m), less the body.
+  Grid empty;
+  const double far = stack::free_road_ahead(empty.view, *f.path, kEgoX, lp);
+  EXPECT_GT(far, 10.0 - front - 0.2);
+  EXPECT_LE(far, 10.0);
+  // Beside the path: not in the way.
+  Grid beside;
+  beside.fill(25.0, 25.5, 0.8, 1.2);
+  EXPECT_NEAR(stack::free_road_ahead(beside.view, *f.path, kEgoX, lp), far, 1e-9);
+  // No grid, no arc length: not known.
+  EXPECT_TRUE(std::isnan(stack::free_road_ahead(control::OccupancyView{}, *f.path, kEgoX, lp)));
+  EXPECT_TRUE(std::isnan(stack::free_road_ahead(g.view, *f.path, control::kNaN, lp)));
+}
+
 // --- real time ------------------------------------------------------------------------
 
 namespace {

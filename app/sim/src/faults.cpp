@@ -141,7 +141,7 @@ CheckResult evaluate(const Scenario& sc, const RunResult& r, double vehicle_dece
     }
   }
   if (c.rejoined) {
-    out.criterion += "; every truck ends in CONVOY";
+    out.criterion += "; every truck ends in CONVOY or PLANNER";
     for (std::size_t i = 0; i < r.final_modes.size(); ++i) {
       const stack::RunMode m = r.final_modes[i];
       if (m != stack::RunMode::kConvoy && m != stack::RunMode::kPlanner) {

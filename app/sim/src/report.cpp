@@ -145,10 +145,11 @@ std::vector<std::string> write_outputs(const std::string& dir, const Scenario& s
   for (std::size_t i = 0; i < r.series.size(); ++i) {
     const std::string f = dir + "/truck" + std::to_string(i + 1) + ".csv";
     std::ofstream o(f);
-    o << "t_s,px_m,py_m,yaw_rad,v_mps,steer_rad,cmd_speed_mps,cmd_steer_rad,gap_to_lead_m,em1_m,em2_m\n";
+    o << "t_s,px_m,py_m,yaw_rad,v_mps,steer_rad,cmd_speed_mps,cmd_steer_rad,gap_to_lead_m,em1_m,em2_m,mode\n";
     for (const auto& s : r.series[i]) {
       o << s.t << ',' << s.px << ',' << s.py << ',' << s.yaw << ',' << s.v << ',' << s.steer << ',' << s.cmd_speed << ','
-        << s.cmd_steer << ',' << s.gap_lead << ',' << s.em1 << ',' << s.em2 << '\n';
+        << s.cmd_steer << ',' << s.gap_lead << ',' << s.em1 << ',' << s.em2 << ','
+        << stack::to_string(static_cast<stack::RunMode>(s.mode)) << '\n';
     }
     files.push_back(f);
   }

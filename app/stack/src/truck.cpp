@@ -122,7 +122,7 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
       last_target_ = 0.0;
       stack_fallback_ = false;
       planner_active_ = false;
-      lead_silent_since_ = follow_silent_since_ = -1.0;
+      lead_silent_since_ = follow_silent_since_ = lead_back_since_ = follow_back_since_ = -1.0;
       return {0.0, 0.0};  // hold still
     case RunMode::kSafeStop:
     case RunMode::kFault:
@@ -138,55 +138,66 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   }
   const bool command_fresh =
       leader_ && in.command.heard && in.t - in.command.received_t <= p_.leader_command_timeout_s;
-  target_speed_ = choose_target_speed(in, command_fresh, lead_usable);
+  const double live_v_t = choose_target_speed(in, command_fresh, lead_usable);
+  target_speed_ = live_v_t;
 
   // Degrade, don't stop. A silent neighbour (its messages lost; not an untrusted one,
   // whose claims the LiDAR contradicts: that truck is not driven beside) leaves the truck
-  // driving on for degrade_s at degrade_speed_factor of the v_t it drove for when the
-  // neighbour fell silent (never above a live v_t: a station's stop still stops it), with
-  // the lead silent behind what it can see of the truck ahead (lead_lost_speed_cap). It
-  // publishes that v_t: its followers take it as always, and its lead, hearing it
-  // DEGRADED, drives no faster (below), so the convoy slows as one instead of leaving a
-  // degraded truck behind. Then it stops as before.
+  // driving on for degrade_s at degrade_speed_factor of the v_t it was given when the
+  // neighbour fell silent (never above a live v_t, where it has one: a station's stop
+  // reaches a truck whose follower is silent), with the lead silent behind what it can
+  // see of the truck ahead (lead_lost_speed_cap). It publishes that v_t, which its
+  // followers take as always; its lead, hearing it DEGRADED, drives at degrade_speed_factor
+  // of its own v_t (below), so the two slow together. A neighbour heard again for less
+  // than kBackForS is still the silence it was: its bound and its v_t go on (a link that
+  // flaps neither restarts the bound nor lowers the speed again).
+  constexpr double kBackForS = 1.0;
   const bool lead_silent = lead_expected_ && !out.lead_fresh;
   const bool follow_silent = follow_expected_ && !out.follow_fresh;
-  if (!lead_silent) lead_silent_since_ = -1.0;
-  if (!follow_silent) follow_silent_since_ = -1.0;
-  if (lead_silent && lead_silent_since_ < 0.0) {
-    lead_silent_since_ = in.t;
-    lead_v_t_ = last_target_;
-    gap_holds_still_ = false;
-  }
-  if (follow_silent && follow_silent_since_ < 0.0) {
-    follow_silent_since_ = in.t;
-    follow_v_t_ = last_target_;
-  }
+  auto track = [&](bool silent, double& since, double& back_since, double& v_t) {
+    if (silent) {
+      back_since = -1.0;
+      if (since < 0.0) {
+        since = in.t;
+        v_t = given_v_t_;
+      }
+    } else if (since >= 0.0) {
+      if (back_since < 0.0) back_since = in.t;
+      if (in.t - back_since >= kBackForS) since = -1.0;
+    }
+  };
+  const bool lead_was_silent = lead_silent_since_ >= 0.0;
+  track(lead_silent, lead_silent_since_, lead_back_since_, lead_v_t_);
+  track(follow_silent, follow_silent_since_, follow_back_since_, follow_v_t_);
+  if (lead_silent && !lead_was_silent) gap_holds_still_ = false;
   const bool degrade_lead =
       lead_silent && out.lead_trusted && p_.degrade_s > 0.0 && in.t - lead_silent_since_ < p_.degrade_s;
   const bool degrade_follow =
       follow_silent && out.follow_trusted && p_.degrade_s > 0.0 && in.t - follow_silent_since_ < p_.degrade_s;
+  // The v_t this truck is given, before any degrade: what a silence starting next period
+  // scales. Not while a silence goes on, nor while the lead's v_t is unknown.
+  if (!lead_silent && !follow_silent && lead_silent_since_ < 0.0 && follow_silent_since_ < 0.0) given_v_t_ = live_v_t;
   if (degrade_lead) target_speed_ = p_.degrade_speed_factor * std::min(lead_v_t_, controller_.vehicle.speed_max);
   if (degrade_follow) target_speed_ = std::min(target_speed_, p_.degrade_speed_factor * follow_v_t_);
-  // A follower heard DEGRADED drives for the v_t it publishes: no faster than that. One
-  // that asks for 0 (its own bound ran out), or stands for good (SAFE_STOP or FAULT: it
-  // waits for an operator), is waited for as a follower lost for good: the convoy stays
-  // together for whoever comes.
+  // A follower heard DEGRADED: this truck drives at degrade_speed_factor of its own live
+  // v_t (not of the follower's, which is ours passed down: that would feed back). One that
+  // stands for good (SAFE_STOP or FAULT: it waits for an operator) is waited for as a
+  // follower lost for good: the convoy stays together for whoever comes.
   bool follow_waits = false;
   if (follow_usable) {
     const NeighbourState& f = in.follow.heard->state;
-    if (f.mode == static_cast<std::uint8_t>(RunMode::kDegraded) && std::isfinite(f.target_speed)) {
-      target_speed_ = std::min(target_speed_, std::max(0.0, f.target_speed));
-      follow_waits = !(f.target_speed > 0.0);
+    if (f.mode == static_cast<std::uint8_t>(RunMode::kDegraded)) {
+      target_speed_ = std::min(target_speed_, p_.degrade_speed_factor * live_v_t);
     }
-    follow_waits = follow_waits || f.mode == static_cast<std::uint8_t>(RunMode::kSafeStop) ||
+    follow_waits = f.mode == static_cast<std::uint8_t>(RunMode::kSafeStop) ||
                    f.mode == static_cast<std::uint8_t>(RunMode::kFault);
   }
   const bool lead_stops = lead_lost && !degrade_lead;
   const bool follow_stops = (follow_lost && !degrade_follow) || follow_waits;
   if (!lead_stops) lead_stop_.clear();
   if (!follow_stops) follow_stop_.clear();
-  const double speed_cap =
-      degrade_lead ? lead_lost_speed_cap(in, target_speed_) : controller_.vehicle.speed_max;
+  double speed_cap = degrade_lead ? lead_lost_speed_cap(in, target_speed_) : controller_.vehicle.speed_max;
+  if (!std::isfinite(speed_cap)) speed_cap = 0.0;
 
   StackInputs si;
   si.ego = in.ego.odom;
@@ -239,9 +250,11 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   // the degrade drives on. After the joystick, its speed counts as the last target: the
   // station's silence then stops a truck the joystick left moving.
   const bool joystick = command_fresh && in.command.kind == LeaderCommand::Kind::kJoystick;
-  const bool stop_commanded = target_speed_ <= 0.0 && !joystick && !lead_lost && !follow_stops &&
-                              (command_stop_.active() || last_target_ > 0.0);
-  last_target_ = joystick ? std::max(0.0, in.command.target_speed) : target_speed_;
+  // Decided on the live v_t, before any degrade: a station's stop is a stop whatever else
+  // holds the truck back.
+  const bool stop_commanded =
+      live_v_t <= 0.0 && !joystick && !lead_lost && (command_stop_.active() || last_target_ > 0.0);
+  last_target_ = joystick ? std::max(0.0, in.command.target_speed) : live_v_t;
   if (stop_commanded) {
     brake_at_limit(command_stop_);
   } else {
@@ -259,35 +272,38 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
 //   v = (d - K) / time_gap (an ACC's constant time gap on range alone),
 // and no faster than it can stand within d less a body at the deceleration limit (the
 // actuators' lag driven at the speed now). What is ahead:
-//  - with a grid, once the lead's mask is gone from it (kMaskedGridS after the silence
-//    began), the free road ahead on the path: the LiDAR's range to the lead, or to
-//    whatever is nearer;
-//  - without one, the lead's last state braked at the deceleration limit from its sample
-//    (straight on along its heading): the worst a lead that still drives can have done. The
+//  - with a grid, once the lead's mask cannot be in it (its last sample older than the
+//    neighbour timeout, perception's, by a grid's latency), the free road ahead on the
+//    path: the LiDAR's range to the lead, or to whatever is nearer;
+//  - without one (or before, or when the grid goes), the lead's last state braked at the
+//    deceleration limit from its sample, straight on along its heading, the distance
+//    taken along that heading: the worst a lead that still drives can have done. The
 //    truck closes up to it and stands: without a sensor it cannot know the gap;
 //  - and never beyond its own path's end (a follower on the lead's breadcrumbs knows the
 //    way only as far as the lead's last report).
 // Below kHoldBelow m/s it stands, until the gap allows kGoAbove: "the gap cannot be kept".
 double Truck::lead_lost_speed_cap(const TruckInputs& in, double v_deg) {
-  constexpr double kMaskedGridS = 0.3;  // a grid from a scan before the track expired may still mask the lead
+  constexpr double kGridLatencyS = 0.3;  // a revolution, perception and the hand-over to control, with slack
   constexpr double kHoldBelow = 0.3, kGoAbove = 0.6;  // [m/s]
   const auto& veh = controller_.vehicle;
   const auto& lp = controller_.planner.paths;
   const double decel = -veh.accel_min;
   const hal::Odometry& o = in.ego.odom;
-  double d = control::kInf;
-  const bool see = std::isfinite(free_road_m_) && in.t - lead_silent_since_ >= kMaskedGridS;
-  if (see) {
+  double d = 0.0;
+  const NeighbourState* l = in.lead.heard ? &in.lead.heard->state : nullptr;
+  // Perception masks the lead while its last sample is younger than the neighbour timeout
+  // at the scan (neighbour_track.hpp), whenever control declared it lost (a link's missed
+  // deadline declares it sooner): the free road counts from a grid that cannot have been.
+  const bool unmasked = l == nullptr || in.t - l->t_sample >= p_.neighbour_timeout_s + kGridLatencyS;
+  if (std::isfinite(free_road_m_) && unmasked) {
     d = free_road_m_ + lp.margin_m + lp.length_m;  // free advance to rear-axle distance
-  } else if (in.lead.heard) {
-    const NeighbourState& l = in.lead.heard->state;
-    const double v = std::isfinite(l.v) ? std::max(0.0, l.v) : 0.0;
+  } else if (l != nullptr) {
+    // Along the lead's last heading, so a worst case the truck has passed is behind it.
+    const double v = std::isfinite(l->v) ? std::max(0.0, l->v) : 0.0;
     const double ahead = v * v / (2.0 * decel);
-    const double gx = l.px + ahead * std::cos(l.yaw), gy = l.py + ahead * std::sin(l.yaw);
-    d = std::hypot(gx - o.px, gy - o.py);
+    const double c = std::cos(l->yaw), sn = std::sin(l->yaw);
+    d = (l->px + ahead * c - o.px) * c + (l->py + ahead * sn - o.py) * sn;
     if (!std::isfinite(d)) d = 0.0;
-  } else {
-    d = 0.0;
   }
   if (std::isfinite(path_left_m_)) d = std::min(d, path_left_m_);
   const double k = controller_.gains.k_min_gap;

@@ -67,6 +67,44 @@ control::OccupancyView grid_without_lead(const control::OccupancyView& grid, con
   return g;
 }
 
+control::OccupancyView clear_lead_way_ahead(const control::OccupancyView& grid, const control::NeighbourState& lead,
+                                            double horizon_s, const control::LocalPlannerParams& lp, double speed_max) {
+  control::OccupancyView g = grid;
+  State x = lead.x;
+  if (!control::all_finite(x) || !std::isfinite(lead.steer) || !(horizon_s > 0.0)) return g;
+  x(control::kV) = std::clamp(x(control::kV), 0.0, speed_max);
+  constexpr int kPieces = 3;
+  const double dt = horizon_s / kPieces;
+  for (int k = 0; k < kPieces && g.n_cleared < control::kMaxClearedAreas; ++k) {
+    const State next =
+        control::BicycleKinematics<double>::step(x, Control(0.0, lead.steer), dt, lp.wheelbase_m);
+    const Vec2 a = x.head<2>(), b = next.head<2>();
+    const double len = (b - a).norm();
+    if (!(len > 1e-3)) break;  // standing: nothing ahead is its way
+    const Vec2 mid = 0.5 * (a + b);
+    // Rear axles a to b, the body's front beyond b: from a's front to b's front.
+    const double front = 0.5 * lp.wheelbase_m + 0.5 * lp.length_m;
+    const double dir = std::atan2(b.y() - a.y(), b.x() - a.x());
+    g.cleared[static_cast<std::size_t>(g.n_cleared)] = {mid.x() + front * std::cos(dir), mid.y() + front * std::sin(dir), dir,
+                                                         0.5 * len + lp.margin_m, 0.5 * lp.width_m + lp.margin_m};
+    ++g.n_cleared;
+    x = next;
+  }
+  return g;
+}
+
+std::size_t states_within(std::span<const State> states, double reach_m) {
+  if (states.empty()) return 0;
+  std::size_t n = 1;
+  double along = 0.0;
+  while (n < states.size()) {
+    along += (states[n].head<2>() - states[n - 1].head<2>()).norm();
+    if (!(along <= reach_m)) break;
+    ++n;
+  }
+  return n;
+}
+
 std::size_t states_short_of_lead(std::span<const State> states, const std::optional<State>& lead) {
   if (!lead || !control::all_finite(*lead)) return states.size();
   const State& l = *lead;
@@ -84,7 +122,9 @@ double free_road_ahead(const control::OccupancyView& grid, const control::Path& 
   const double body = 0.5 * lp.wheelbase_m + 0.5 * lp.length_m + lp.margin_m;  // rear axle to the grown front
   const Vec2 centre(grid.px, grid.py);
   const double s_from = std::clamp(s0, path.s_begin(), path.s_end());
-  for (double ds = 0.0;; ds += step_m) {
+  const int steps = static_cast<int>(2.0 * reach / step_m) + 1;  // a path winding inside the grid ends here
+  for (int k = 0; k <= steps; ++k) {
+    const double ds = k * step_m;
     const double s = s_from + ds;
     if (s > path.s_end()) return path.s_end() - s_from;  // free to the path's end
     const Vec2 p = path.point_at(s);
@@ -92,6 +132,7 @@ double free_road_ahead(const control::OccupancyView& grid, const control::Path& 
     const State one[] = {State(p.x(), p.y(), path.heading_at(s), 0.0)};
     if (control::trajectory_blocked(grid, one, lp.length_m, lp.width_m, lp.wheelbase_m, lp.margin_m)) return ds;
   }
+  return steps * step_m;
 }
 
 template <int N>
@@ -176,8 +217,24 @@ bool TruckStack<N>::plan_around(const StackInputs& in, const control::ConvoyInpu
     const Vec2 p = path_.path().point_at(s);
     short_of = State(p.x(), p.y(), path_.path().heading_at(s), 0.0);
   }
-  const std::span<const State> ahead(X.data(), states_short_of_lead(std::span<const State>(X.data(), X.size()), short_of));
-  po.convoy_blocked = control::trajectory_blocked(grid, ahead, lp.length_m, lp.width_m, lp.wheelbase_m, lp.margin_m);
+  const std::span<const State> all(X.data(), X.size());
+  std::size_t n_checked = states_short_of_lead(all, short_of);
+  // ...but never less than the truck needs to stand (a crate its lead went round comes
+  // into the check as the truck could still stop for it, not once the lead is past it).
+  // Driving on without a lead the truck's speed keeps it within the free road instead.
+  // The way the lead will drive over the horizon, ahead of it, is its to see to: truck i-2
+  // stands there at 8 m/s within the stopping distance, and goes before the lead does.
+  control::OccupancyView check_grid = grid;
+  if (ci.lead) {
+    const double v = std::isfinite(ego(control::kV)) ? std::max(0.0, ego(control::kV)) : 0.0;
+    const double stand = min_free_length(v, veh, params_.speed_lead_s, pp.stop_buffer_m) + 0.5 * lp.wheelbase_m +
+                         0.5 * lp.length_m + lp.margin_m;
+    n_checked = std::max(n_checked, states_within(all, stand));
+    check_grid = clear_lead_way_ahead(grid, *ci.lead, N * params_.controller.dt, lp, veh.speed_max);
+  }
+  const std::span<const State> ahead(X.data(), n_checked);
+  po.convoy_blocked =
+      control::trajectory_blocked(check_grid, ahead, lp.length_m, lp.width_m, lp.wheelbase_m, lp.margin_m);
   po.active = switch_.update(po.convoy_blocked);
   if (!po.active) {
     if (was_on) leave_planner();

@@ -45,7 +45,7 @@ struct ConvoyGains {
   // Diagonals of the paper's weight matrices, on (px, py, yaw, v) and (accel, steer).
   State q_traj = State(1.0, 1.0, 0.5, 0.5);
   State q_terminal = State(2.0, 2.0, 1.0, 1.0);
-  Control r = Control(0.1, 20.0);
+  Control r = Control(0.1, 40.0);
   State q_lead = State(4.0, 4.0, 0.0, 0.2);
   State q_follow = State(2.0, 2.0, 0.0, 0.1);
   double lambda1 = 0.2;     // [s]

@@ -34,7 +34,7 @@ struct ClearedArea {
   double yaw = 0.0;           // heading of its length [rad]
   double half_length = 0.0, half_width = 0.0;  // [m]
 };
-inline constexpr int kMaxClearedAreas = 2;
+inline constexpr int kMaxClearedAreas = 5;
 
 struct OccupancyView {
   const std::uint8_t* count = nullptr;  // cells_x * cells_y return counts, row-major

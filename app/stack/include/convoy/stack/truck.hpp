@@ -152,7 +152,9 @@ class Truck {
   // when it fell silent, the free road and path end the stack saw last period, and
   // whether the gap has the truck standing.
   double lead_silent_since_ = -1.0, follow_silent_since_ = -1.0;
-  double lead_v_t_ = 0.0, follow_v_t_ = 0.0;  // v_t when each fell silent
+  double lead_back_since_ = -1.0, follow_back_since_ = -1.0;  // heard again since (-1: silent or never lost)
+  double lead_v_t_ = 0.0, follow_v_t_ = 0.0;  // the given v_t when each fell silent
+  double given_v_t_ = 0.0;                     // the v_t given before any silence
   double free_road_m_ = control::kNaN, path_left_m_ = control::kNaN;
   bool gap_holds_still_ = false;
   std::uint32_t mission_seq_ = 0;

@@ -129,9 +129,21 @@ struct StackOutputs {
 // trajectory ends a horizon (0.8 s) ahead: truck i-2, not masked (only the neighbours
 // are), its returns smeared back over a scan, stood in the grid where the follower would
 // be a horizon on, and Algorithm 1 took over on an empty road. Whatever lies beyond the
-// lead, the lead reaches first and sees nearer. No lead: all of them.
+// lead, the lead reaches first and sees nearer, unless the truck would need that road to
+// stand (plan_around checks states_within() the stopping distance too). No lead: all.
 [[nodiscard]] std::size_t states_short_of_lead(std::span<const control::State> states,
                                                const std::optional<control::State>& lead);
+// `grid` with the lead's way ahead over horizon_s cleared too: three boxes along its
+// prediction (speed and steering held), as wide as a truck and the margin, from its front
+// on. Algorithm 1's check of the road a truck needs to stand, past its lead: whatever
+// stands on the lead's way (truck i-2) the lead meets first. Beside it (a crate the lead
+// steers round) stays.
+[[nodiscard]] control::OccupancyView clear_lead_way_ahead(const control::OccupancyView& grid,
+                                                          const control::NeighbourState& lead, double horizon_s,
+                                                          const control::LocalPlannerParams& lp, double speed_max);
+// How many states from the first lie within reach_m [m] along the trajectory (at least
+// the first). Algorithm 1 checks at least those a truck behind a lead needs to stand.
+[[nodiscard]] std::size_t states_within(std::span<const control::State> states, double reach_m);
 
 // The free road ahead [m] (StackOutputs::free_road_m): `path` sampled every step_m from
 // arc length s0, the footprint of lp (length, width, wheelbase, margin) at each sample
