@@ -138,6 +138,7 @@ convoy_test(test_channels LABELS unit SOURCES unit/test_channels.cpp LIBS convoy
 convoy_test(test_thread_sched LABELS unit SOURCES unit/test_thread_sched.cpp LIBS convoy::runtime Threads::Threads)
 convoy_test(test_histogram LABELS unit SOURCES unit/test_histogram.cpp LIBS convoy::runtime)
 convoy_test(test_mode_machine LABELS unit SOURCES unit/test_mode_machine.cpp LIBS convoy::stack)
+convoy_test(test_truck_degrade LABELS unit SOURCES unit/test_truck_degrade.cpp LIBS convoy::stack)
 convoy_test(test_stale_neighbours LABELS unit SOURCES unit/test_stale_neighbours.cpp LIBS convoy::stack)
 convoy_test(test_stall_guard LABELS unit SOURCES unit/test_stall_guard.cpp LIBS convoy::runtime convoy::stack)
 # The field log: records, CDR, the MCAP writer and reader.

@@ -149,8 +149,9 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   // see of the truck ahead (lead_lost_speed_cap). It publishes that v_t, which its
   // followers take as always; its lead, hearing it DEGRADED, drives at degrade_speed_factor
   // of its own v_t (below), so the two slow together. A neighbour heard again for less
-  // than kBackForS is still the silence it was: its bound and its v_t go on (a link that
-  // flaps neither restarts the bound nor lowers the speed again).
+  // than kBackForS is still the silence it was when it goes silent again: its bound and
+  // its v_t go on (a link that flaps neither restarts the bound nor halves the speed
+  // twice); while it is heard the truck drives as usual.
   constexpr double kBackForS = 1.0;
   const bool lead_silent = lead_expected_ && !out.lead_fresh;
   const bool follow_silent = follow_expected_ && !out.follow_fresh;
@@ -179,23 +180,43 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   if (!lead_silent && !follow_silent && lead_silent_since_ < 0.0 && follow_silent_since_ < 0.0) given_v_t_ = live_v_t;
   if (degrade_lead) target_speed_ = p_.degrade_speed_factor * std::min(lead_v_t_, controller_.vehicle.speed_max);
   if (degrade_follow) target_speed_ = std::min(target_speed_, p_.degrade_speed_factor * follow_v_t_);
-  // A follower heard DEGRADED: this truck drives at degrade_speed_factor of its own live
-  // v_t (not of the follower's, which is ours passed down: that would feed back). One that
-  // stands for good (SAFE_STOP or FAULT: it waits for an operator) is waited for as a
-  // follower lost for good: the convoy stays together for whoever comes.
+  // A follower heard DEGRADED: this truck drives at degrade_speed_factor of the v_t it is
+  // given (its lead's live one, or the one it had when its lead fell silent; not the
+  // follower's, which is ours passed down: that would feed back), unless its lead is heard
+  // DEGRADED too, whose v_t is scaled already. One that asks for 0 for longer than the
+  // neighbour timeout while we are given more (it stands, its bound ran out, or for a lead
+  // it distrusts), or stands for good (SAFE_STOP or FAULT: it waits for an operator), is
+  // waited for as a follower lost for good: the convoy stays together for whoever comes.
+  // (The timeout's hold lets a station's resume reach it first: it asks for 0 one message
+  // longer than we do.)
   bool follow_waits = false;
+  const double given_now = degrade_lead ? lead_v_t_ : live_v_t;
   if (follow_usable) {
     const NeighbourState& f = in.follow.heard->state;
-    if (f.mode == static_cast<std::uint8_t>(RunMode::kDegraded)) {
-      target_speed_ = std::min(target_speed_, p_.degrade_speed_factor * live_v_t);
+    const bool lead_degraded =
+        lead_usable && in.lead.heard->state.mode == static_cast<std::uint8_t>(RunMode::kDegraded);
+    const bool follow_degraded = f.mode == static_cast<std::uint8_t>(RunMode::kDegraded);
+    if (follow_degraded && !lead_degraded) {
+      target_speed_ = std::min(target_speed_, p_.degrade_speed_factor * given_now);
     }
-    follow_waits = f.mode == static_cast<std::uint8_t>(RunMode::kSafeStop) ||
+    const bool asks_zero = follow_degraded && !(f.target_speed > 0.0) && given_now > 0.0;
+    if (!asks_zero) {
+      follow_zero_since_ = -1.0;
+    } else if (follow_zero_since_ < 0.0) {
+      follow_zero_since_ = in.t;
+    }
+    follow_waits = (asks_zero && in.t - follow_zero_since_ > p_.neighbour_timeout_s) ||
+                   f.mode == static_cast<std::uint8_t>(RunMode::kSafeStop) ||
                    f.mode == static_cast<std::uint8_t>(RunMode::kFault);
+  } else {
+    follow_zero_since_ = -1.0;
   }
   const bool lead_stops = lead_lost && !degrade_lead;
   const bool follow_stops = (follow_lost && !degrade_follow) || follow_waits;
   if (!lead_stops) lead_stop_.clear();
   if (!follow_stops) follow_stop_.clear();
+  // Waiting for its follower, the truck says so: its own lead waits for it in turn.
+  if (follow_stops) target_speed_ = 0.0;
   double speed_cap = degrade_lead ? lead_lost_speed_cap(in, target_speed_) : controller_.vehicle.speed_max;
   if (!std::isfinite(speed_cap)) speed_cap = 0.0;
 
@@ -254,7 +275,9 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   // holds the truck back.
   const bool stop_commanded =
       live_v_t <= 0.0 && !joystick && !lead_lost && (command_stop_.active() || last_target_ > 0.0);
-  last_target_ = joystick ? std::max(0.0, in.command.target_speed) : live_v_t;
+  // With the lead lost, the v_t it had before: a stop its lead passes on when heard again
+  // is a commanded stop (the station stopped truck 1 during the silence).
+  last_target_ = joystick ? std::max(0.0, in.command.target_speed) : lead_lost ? given_v_t_ : live_v_t;
   if (stop_commanded) {
     brake_at_limit(command_stop_);
   } else {
@@ -294,7 +317,7 @@ double Truck::lead_lost_speed_cap(const TruckInputs& in, double v_deg) {
   // Perception masks the lead while its last sample is younger than the neighbour timeout
   // at the scan (neighbour_track.hpp), whenever control declared it lost (a link's missed
   // deadline declares it sooner): the free road counts from a grid that cannot have been.
-  const bool unmasked = l == nullptr || in.t - l->t_sample >= p_.neighbour_timeout_s + kGridLatencyS;
+  const bool unmasked = l == nullptr || in.t - l->t_sample > p_.neighbour_timeout_s + kGridLatencyS;
   if (std::isfinite(free_road_m_) && unmasked) {
     d = free_road_m_ + lp.margin_m + lp.length_m;  // free advance to rear-axle distance
   } else if (l != nullptr) {

@@ -155,6 +155,7 @@ class Truck {
   double lead_back_since_ = -1.0, follow_back_since_ = -1.0;  // heard again since (-1: silent or never lost)
   double lead_v_t_ = 0.0, follow_v_t_ = 0.0;  // the given v_t when each fell silent
   double given_v_t_ = 0.0;                     // the v_t given before any silence
+  double follow_zero_since_ = -1.0;            // a DEGRADED follower has asked for 0 since
   double free_road_m_ = control::kNaN, path_left_m_ = control::kNaN;
   bool gap_holds_still_ = false;
   std::uint32_t mission_seq_ = 0;
