@@ -148,7 +148,7 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   // reaches a truck whose follower is silent), with the lead silent behind what it can
   // see of the truck ahead (lead_lost_speed_cap). It publishes that v_t, which its
   // followers take as always; its lead, hearing it DEGRADED, drives at degrade_speed_factor
-  // of its own v_t (below), so the two slow together. A neighbour heard again for less
+  // of the v_t it is given (below), so the two slow together. A neighbour heard again for less
   // than kBackForS is still the silence it was when it goes silent again: its bound and
   // its v_t go on (a link that flaps neither restarts the bound nor halves the speed
   // twice); while it is heard the truck drives as usual.
