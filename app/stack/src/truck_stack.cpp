@@ -86,7 +86,7 @@ control::OccupancyView clear_lead_way_ahead(const control::OccupancyView& grid, 
     const double front = 0.5 * lp.wheelbase_m + 0.5 * lp.length_m;
     const double dir = std::atan2(b.y() - a.y(), b.x() - a.x());
     g.cleared[static_cast<std::size_t>(g.n_cleared)] = {mid.x() + front * std::cos(dir), mid.y() + front * std::sin(dir), dir,
-                                                         0.5 * len + lp.margin_m, 0.5 * lp.width_m + lp.margin_m};
+                                                         0.5 * len + lp.margin_m, 0.5 * lp.width_m + 2.0 * lp.margin_m};
     ++g.n_cleared;
     x = next;
   }

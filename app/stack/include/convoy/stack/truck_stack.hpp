@@ -134,8 +134,10 @@ struct StackOutputs {
 [[nodiscard]] std::size_t states_short_of_lead(std::span<const control::State> states,
                                                const std::optional<control::State>& lead);
 // `grid` with the lead's way ahead over horizon_s cleared too: three boxes along its
-// prediction (speed and steering held), as wide as a truck and the margin, from its front
-// on. Algorithm 1's check of the road a truck needs to stand, past its lead: whatever
+// prediction (speed and steering held), as wide as a truck and twice the margin (truck
+// i-2 drives up to about a margin off the lead's predicted line: with one margin, at
+// 8 m/s with the LiDAR on the loop, truck 3 entered PLANNER 50 times a minute, e_m1
+// 0.20 m; now 4 and 0.039 m), from its front on. Algorithm 1's check of the road a truck needs to stand, past its lead: whatever
 // stands on the lead's way (truck i-2) the lead meets first. Beside it (a crate the lead
 // steers round) stays.
 [[nodiscard]] control::OccupancyView clear_lead_way_ahead(const control::OccupancyView& grid,
