@@ -82,6 +82,18 @@ struct Fixture {
     in.grid = grid;
     return in;
   }
+  // inputs() behind a lead at x = lead_x on the line, fresh, at kSpeed.
+  stack::StackInputs inputs_behind(const control::OccupancyView& grid, double lead_x) const {
+    stack::StackInputs in = inputs(grid);
+    in.lead_expected = true;
+    stack::NeighbourState n;
+    n.t_sample = t;
+    n.px = lead_x;
+    n.v = kSpeed;
+    n.target_speed = kSpeed;
+    in.lead = n;
+    return in;
+  }
   // One period; with `drive`, the truck then follows the command for a period (speed
   // toward the setpoint within the acceleration limits, steering as commanded).
   stack::StackOutputs step(const stack::StackInputs& in, bool drive = true) {
@@ -247,19 +259,8 @@ TEST(StackPlanner, ReturnsInsideTheLeadsFootprintDoNotStartThePlanner) {
   g.fill(lead_x + 0.5 * lp.wheelbase_m - 0.5 * lp.length_m + 0.05, lead_x + 0.5 * lp.wheelbase_m + 0.5 * lp.length_m - 0.05,
          -0.5 * lp.width_m + 0.05, 0.5 * lp.width_m - 0.05);
   ASSERT_GT(g.occupied(), 0);
-  auto lead_inputs = [&](const Fixture& fx, const control::OccupancyView& view) {
-    stack::StackInputs in = fx.inputs(view);
-    in.lead_expected = true;
-    stack::NeighbourState n;
-    n.t_sample = fx.t;
-    n.px = lead_x;
-    n.v = kSpeed;
-    n.target_speed = kSpeed;
-    in.lead = n;
-    return in;
-  };
   for (int k = 0; k < 20; ++k) {
-    const stack::StackOutputs out = f.step(lead_inputs(f, g.view), /*drive=*/false);
+    const stack::StackOutputs out = f.step(f.inputs_behind(g.view, lead_x), /*drive=*/false);
     ASSERT_TRUE(out.lead_used);
     ASSERT_TRUE(out.planner.checked) << "step " << k;
     ASSERT_FALSE(out.planner.convoy_blocked) << "step " << k;
@@ -274,12 +275,12 @@ TEST(StackPlanner, ReturnsInsideTheLeadsFootprintDoNotStartThePlanner) {
   Grid behind;
   behind.fill(lead_x - 2.0, lead_x - 1.8, -0.1, 0.1);
   Fixture f3;
-  EXPECT_TRUE(f3.step(lead_inputs(f3, behind.view), false).planner.active);
+  EXPECT_TRUE(f3.step(f3.inputs_behind(behind.view, lead_x), false).planner.active);
   // Within the swept way back: cleared.
   Grid swept;
   swept.fill(lead_x - 0.9, lead_x - 0.7, -0.1, 0.1);
   Fixture f4;
-  EXPECT_FALSE(f4.step(lead_inputs(f4, swept.view), false).planner.active);
+  EXPECT_FALSE(f4.step(f4.inputs_behind(swept.view, lead_x), false).planner.active);
 }
 
 // Truck i-2, not masked, stands in the grid a gap ahead of the lead: where the follower's
@@ -287,22 +288,11 @@ TEST(StackPlanner, ReturnsInsideTheLeadsFootprintDoNotStartThePlanner) {
 // same box between the truck and its lead starts the planner.
 TEST(StackPlanner, ATruckBeyondTheLeadDoesNotStartThePlanner) {
   const double lead_x = kEgoX + 6.0;  // farther than d_ref: the truck closes up
-  auto lead_inputs = [&](const Fixture& fx, const control::OccupancyView& view) {
-    stack::StackInputs in = fx.inputs(view);
-    in.lead_expected = true;
-    stack::NeighbourState n;
-    n.t_sample = fx.t;
-    n.px = lead_x;
-    n.v = kSpeed;
-    n.target_speed = kSpeed;
-    in.lead = n;
-    return in;
-  };
   Grid beyond;  // truck i-2's body, 2.5 m ahead of the lead
   beyond.fill(lead_x + 2.5, lead_x + 3.1, -0.15, 0.15);
   Fixture f(true, 0.05);  // a 2 s horizon: this fixture's trajectory reaches past its lead
   for (int k = 0; k < 20; ++k) {
-    const stack::StackOutputs out = f.step(lead_inputs(f, beyond.view), /*drive=*/false);
+    const stack::StackOutputs out = f.step(f.inputs_behind(beyond.view, lead_x), /*drive=*/false);
     ASSERT_TRUE(out.planner.checked) << "step " << k;
     ASSERT_FALSE(out.planner.convoy_blocked) << "step " << k;
   }
@@ -322,7 +312,7 @@ TEST(StackPlanner, ATruckBeyondTheLeadDoesNotStartThePlanner) {
   Grid between;
   between.fill(kEgoX + 1.5, kEgoX + 1.7, -0.1, 0.1);
   Fixture f2(true, 0.05);
-  EXPECT_TRUE(f2.step(lead_inputs(f2, between.view), false).planner.convoy_blocked);
+  EXPECT_TRUE(f2.step(f2.inputs_behind(between.view, lead_x), false).planner.convoy_blocked);
 }
 
 // The free road a degraded follower keeps its gap to: the distance its rear axle can go

@@ -182,6 +182,18 @@ void read_faults(const MapView& r, const Scenario& s, std::vector<Fault>& out) {
   }
 }
 
+// A check's `trucks`: a non-empty list of truck numbers of this scenario.
+std::vector<int> read_trucks(const MapView& st, const Scenario& s) {
+  const YAML::Node t = st.get("trucks");
+  if (!t.IsSequence() || t.size() == 0) st.fail(t, "key '" + st.key("trucks") + "' must be a list of truck numbers");
+  std::vector<int> trucks;
+  for (std::size_t j = 0; j < t.size(); ++j) {
+    trucks.push_back(static_cast<int>(st.doc().number(t[j], config::yaml::element_key(st.key("trucks"), j),
+                                                      {1, static_cast<double>(s.trucks), "", true})));
+  }
+  return trucks;
+}
+
 // check: what `convoy-sim faults` requires of the run.
 Check read_check(const MapView& c, const Scenario& s) {
   c.allow_only({"min_gap_m", "max_offset_m", "stops", "drives", "rejoined"});
@@ -195,12 +207,7 @@ Check read_check(const MapView& c, const Scenario& s) {
       const MapView st(c.doc(), list[i], config::yaml::element_key("check.stops", i));
       st.allow_only({"trucks", "from_s", "by_s", "decel", "allowance_m"});
       StopCheck sc;
-      const YAML::Node t = st.get("trucks");
-      if (!t.IsSequence() || t.size() == 0) st.fail(t, "key '" + st.key("trucks") + "' must be a list of truck numbers");
-      for (std::size_t j = 0; j < t.size(); ++j) {
-        sc.trucks.push_back(static_cast<int>(c.doc().number(t[j], config::yaml::element_key(st.key("trucks"), j),
-                                                            {1, static_cast<double>(s.trucks), "", true})));
-      }
+      sc.trucks = read_trucks(st, s);
       sc.from_s = st.number("from_s", {0, s.duration_s, "s"});
       sc.by_s = st.number("by_s", {0, s.duration_s, "s"});
       if (sc.by_s <= sc.from_s) st.fail(st.get("by_s"), "key '" + st.key("by_s") + "' must be later than from_s");
@@ -216,12 +223,7 @@ Check read_check(const MapView& c, const Scenario& s) {
       const MapView st(c.doc(), list[i], config::yaml::element_key("check.drives", i));
       st.allow_only({"trucks", "from_s", "to_s", "min_distance_m"});
       DriveCheck dc;
-      const YAML::Node t = st.get("trucks");
-      if (!t.IsSequence() || t.size() == 0) st.fail(t, "key '" + st.key("trucks") + "' must be a list of truck numbers");
-      for (std::size_t j = 0; j < t.size(); ++j) {
-        dc.trucks.push_back(static_cast<int>(c.doc().number(t[j], config::yaml::element_key(st.key("trucks"), j),
-                                                            {1, static_cast<double>(s.trucks), "", true})));
-      }
+      dc.trucks = read_trucks(st, s);
       dc.from_s = st.number("from_s", {0, s.duration_s, "s"});
       dc.to_s = st.number("to_s", {0, s.duration_s, "s"});
       if (dc.to_s <= dc.from_s) st.fail(st.get("to_s"), "key '" + st.key("to_s") + "' must be later than from_s");

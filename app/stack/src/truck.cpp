@@ -236,10 +236,6 @@ hal::ActuatorCommand Truck::drive(const TruckInputs& in, TruckOutputs& out) {
   path_left_m_ = out.stack.path_left_m;
   hal::ActuatorCommand cmd = out.stack.cmd;
   cmd.speed = std::min(cmd.speed, speed_cap);
-  if (degrade_lead || degrade_follow) {
-    counters_.degraded_driving_s += dt;
-    counters_.degraded_distance_m += std::max(0.0, in.ego.odom.v) * dt;
-  }
   // v_t 0 alone stops a first truck, but a middle truck's lead term keeps it with a lead
   // that does not know: the stop at stop_decel makes it wait, and its lead then waits for
   // it through its own follow term (the paper's tunnel case).

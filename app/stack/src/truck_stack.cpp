@@ -38,6 +38,9 @@ constexpr double kLeadSweptS = 0.3;
 constexpr double kCreepMarginM = 0.02;
 constexpr double kCreepSpeed = 0.5;  // entered below it, and kept while it finds a path
 
+// Rear axle to the body's front [m]: the footprint is centred wheelbase / 2 ahead of it.
+double rear_axle_to_front(const control::LocalPlannerParams& lp) { return 0.5 * lp.wheelbase_m + 0.5 * lp.length_m; }
+
 }  // namespace
 
 double min_free_length(double v, const control::VehicleParams& veh, double lag_s, double buffer_m) {
@@ -57,8 +60,8 @@ control::OccupancyView grid_without_lead(const control::OccupancyView& grid, con
   if (!lead) return g;
   const State& l = *lead;
   const double v = std::isfinite(l(control::kV)) ? std::clamp(l(control::kV), 0.0, speed_max) : 0.0;
-  const double front = 0.5 * lp.wheelbase_m + 0.5 * lp.length_m;
-  const double back = 0.5 * lp.wheelbase_m - 0.5 * lp.length_m - v * kLeadSweptS;
+  const double front = rear_axle_to_front(lp);
+  const double back = front - lp.length_m - v * kLeadSweptS;
   const double mid = 0.5 * (front + back);
   const double c = std::cos(l(control::kYaw)), sn = std::sin(l(control::kYaw));
   g.cleared[0] = {l(control::kPx) + mid * c, l(control::kPy) + mid * sn, l(control::kYaw),
@@ -83,7 +86,7 @@ control::OccupancyView clear_lead_way_ahead(const control::OccupancyView& grid, 
     if (!(len > 1e-3)) break;  // standing: nothing ahead is its way
     const Vec2 mid = 0.5 * (a + b);
     // Rear axles a to b, the body's front beyond b: from a's front to b's front.
-    const double front = 0.5 * lp.wheelbase_m + 0.5 * lp.length_m;
+    const double front = rear_axle_to_front(lp);
     const double dir = std::atan2(b.y() - a.y(), b.x() - a.x());
     g.cleared[static_cast<std::size_t>(g.n_cleared)] = {mid.x() + front * std::cos(dir), mid.y() + front * std::sin(dir), dir,
                                                          0.5 * len + lp.margin_m, 0.5 * lp.width_m + 2.0 * lp.margin_m};
@@ -119,7 +122,7 @@ double free_road_ahead(const control::OccupancyView& grid, const control::Path& 
                        const control::LocalPlannerParams& lp, double step_m) {
   if (!control::view_valid(grid) || !path.usable() || !std::isfinite(s0) || !(step_m > 0.0)) return control::kNaN;
   const double reach = 0.5 * std::min(grid.cells_x, grid.cells_y) * grid.resolution;
-  const double body = 0.5 * lp.wheelbase_m + 0.5 * lp.length_m + lp.margin_m;  // rear axle to the grown front
+  const double body = rear_axle_to_front(lp) + lp.margin_m;  // rear axle to the grown front
   const Vec2 centre(grid.px, grid.py);
   const double s_from = std::clamp(s0, path.s_begin(), path.s_end());
   const int steps = static_cast<int>(2.0 * reach / step_m) + 1;  // a path winding inside the grid ends here
@@ -227,8 +230,8 @@ bool TruckStack<N>::plan_around(const StackInputs& in, const control::ConvoyInpu
   control::OccupancyView check_grid = grid;
   if (ci.lead) {
     const double v = std::isfinite(ego(control::kV)) ? std::max(0.0, ego(control::kV)) : 0.0;
-    const double stand = min_free_length(v, veh, params_.speed_lead_s, pp.stop_buffer_m) + 0.5 * lp.wheelbase_m +
-                         0.5 * lp.length_m + lp.margin_m;
+    const double stand =
+        min_free_length(v, veh, params_.speed_lead_s, pp.stop_buffer_m) + rear_axle_to_front(lp) + lp.margin_m;
     n_checked = std::max(n_checked, states_within(all, stand));
     check_grid = clear_lead_way_ahead(grid, *ci.lead, N * params_.controller.dt, lp, veh.speed_max);
   }
@@ -389,7 +392,11 @@ StackOutputs TruckStack<N>::step(const StackInputs& in, double t) {
   }
 
   if (std::isfinite(ego_s_)) out.path_left_m = path.s_end() - ego_s_;
-  if (is_follower && !ci.lead) out.free_road_m = free_road_ahead(in.grid, path, ego_s_, paths_.params());
+  // Only a truck told to drive on without its lead keeps a gap to it (Truck reads it the
+  // next period, plan_around this one); stopping, it is not needed.
+  if (is_follower && !ci.lead && in.drive_on_without_lead) {
+    out.free_road_m = free_road_ahead(in.grid, path, ego_s_, paths_.params());
+  }
 
   const double v_now = std::isfinite(ego(control::kV)) ? std::max(0.0, ego(control::kV)) : 0.0;
   out.cmd = setpoints(controller_.solver(), co.u_from_solver, co.u, v_now);

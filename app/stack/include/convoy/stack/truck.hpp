@@ -102,8 +102,6 @@ struct TruckOutputs {
 struct TruckCounters {
   std::uint64_t nonfinite_commands = 0;  // commands that were not finite and became a stop
   double target_speed_max = 0.0;         // the highest v_t aimed for [m/s]
-  double degraded_driving_s = 0.0;       // time driven on with a neighbour lost [s]
-  double degraded_distance_m = 0.0;      // ...and the way driven then [m]
 };
 
 class Truck {

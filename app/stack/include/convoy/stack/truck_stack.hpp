@@ -92,10 +92,10 @@ struct StackOutputs {
   bool lead_used = false;
   bool follow_used = false;
   PlannerOutputs planner{};
-  // A follower without a lead, with a grid: how far its rear axle can go along its path
-  // before its footprint, grown by the planner's margin, touches an occupied cell: the
-  // LiDAR's range to the truck ahead (no longer masked once lost) or whatever is nearer,
-  // as far as the grid reaches. NaN otherwise.
+  // A follower told to drive on without its lead, with a grid: how far its rear axle can
+  // go along its path before its footprint, grown by the planner's margin, touches an
+  // occupied cell: the LiDAR's range to the truck ahead (no longer masked once lost) or
+  // whatever is nearer, as far as the grid reaches. NaN otherwise.
   double free_road_m = control::kNaN;
   double path_left_m = control::kNaN;  // [m] its path's end ahead of its arc length
 };
@@ -134,12 +134,12 @@ struct StackOutputs {
 [[nodiscard]] std::size_t states_short_of_lead(std::span<const control::State> states,
                                                const std::optional<control::State>& lead);
 // `grid` with the lead's way ahead over horizon_s cleared too: three boxes along its
-// prediction (speed and steering held), as wide as a truck and twice the margin (truck
-// i-2 drives up to about a margin off the lead's predicted line: with one margin, at
-// 8 m/s with the LiDAR on the loop, truck 3 entered PLANNER 50 times a minute, e_m1
-// 0.20 m; now 4 and 0.039 m), from its front on. Algorithm 1's check of the road a truck needs to stand, past its lead: whatever
-// stands on the lead's way (truck i-2) the lead meets first. Beside it (a crate the lead
-// steers round) stays.
+// prediction (speed and steering held), from its front on, as wide as a truck and twice
+// the margin (truck i-2 drives up to about a margin off the lead's predicted line: with
+// one margin, at 8 m/s with the LiDAR on the loop, truck 3 entered PLANNER 50 times a
+// minute, e_m1 0.20 m; now 4 and 0.039 m). Algorithm 1's check of the road a truck needs
+// to stand, past its lead: whatever stands on the lead's way (truck i-2) the lead meets
+// first; beside it (a crate the lead steers round) stays.
 [[nodiscard]] control::OccupancyView clear_lead_way_ahead(const control::OccupancyView& grid,
                                                           const control::NeighbourState& lead, double horizon_s,
                                                           const control::LocalPlannerParams& lp, double speed_max);
